@@ -1,0 +1,108 @@
+"""Throughput benchmarks: printed figures, never asserted by tests.
+
+- channel sub-steps per second: fading update (Eq. 10) and rates (Eq. 11-12) for a batch of
+  environments of M links and K RBs, counted as environment sub-steps per second;
+- Max Rate decisions per second (the exhaustive (K P)^M search);
+- SUMO periods per second on the given net with the configured traffic (libsumo, in process).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from racooper_sumo.config import SimConfig
+from racooper_sumo.phy.fading import advance_fading, doppler_correlation, initial_fading
+from racooper_sumo.phy.rates import link_rates_bps
+from racooper_sumo.phy.units import dbm_to_w
+
+
+def _rate(work: Callable[[], int], seconds: float) -> float:
+    """Calls ``work`` (which returns units done) until ``seconds`` pass; units per second."""
+    work()  # warm caches and imports outside the timed loop
+    done = 0
+    start = time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds:
+        done += work()
+    return done / elapsed
+
+
+def channel_substeps_per_s(config: SimConfig, batch: int, seconds: float) -> float:
+    """Environment sub-steps per second for ``batch`` environments stepped together."""
+    rng = np.random.default_rng(0)
+    channel = config.channel
+    shape = (batch, channel.num_links, channel.num_rbs)
+    alpha_lin = 10 ** (rng.uniform(-120, -80, size=shape[:2]) / 10)[..., None]
+    rho = doppler_correlation(rng.uniform(0, config.traffic.max_speed_mps, size=shape[:2]))
+    rb_index = rng.integers(0, channel.num_rbs, size=shape[:2])
+    power_w = dbm_to_w(np.array(channel.power_levels_dbm))[
+        rng.integers(0, len(channel.power_levels_dbm), size=shape[:2])
+    ]
+    noise_w = float(dbm_to_w(channel.noise_dbm))
+    state = {"h": initial_fading(shape, rng)}
+
+    def work() -> int:
+        state["h"] = advance_fading(state["h"], rho, rng)
+        gain = alpha_lin * np.abs(state["h"]) ** 2
+        link_rates_bps(gain, rb_index, power_w, noise_w, channel.rb_bandwidth_hz)
+        return batch
+
+    return _rate(work, seconds)
+
+
+def max_rate_decisions_per_s(config: SimConfig, seconds: float) -> float:
+    from racooper_sumo.rl.allocators import AllocationContext, MaxRateAllocator
+
+    rng = np.random.default_rng(0)
+    channel = config.channel
+    context = AllocationContext(
+        gain_lin=10 ** (rng.uniform(-120, -80, size=(channel.num_links, channel.num_rbs)) / 10),
+        large_scale_gain_db=np.full(channel.num_links, -100.0),
+        remaining_value=np.ones(channel.num_links),
+        link_mask=np.ones(channel.num_links, dtype=bool),
+        power_levels_w=dbm_to_w(np.array(channel.power_levels_dbm)),
+        noise_w=float(dbm_to_w(channel.noise_dbm)),
+        rb_bandwidth_hz=channel.rb_bandwidth_hz,
+    )
+    allocator = MaxRateAllocator()
+
+    def work() -> int:
+        allocator.allocate(context)
+        return 1
+
+    return _rate(work, seconds)
+
+
+def sumo_periods_per_s(config: SimConfig, net_path: Path, seconds: float) -> tuple[float, float]:
+    """(periods per second, mean vehicles in the network) after the configured warm-up."""
+    from racooper_sumo.mobility import SumoMobility
+
+    counts: list[int] = []
+    with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=config.seed) as mob:
+
+        def work() -> int:
+            counts.append(len(mob.step_period().ids))
+            return 1
+
+        rate = _rate(work, seconds)
+    return rate, float(np.mean(counts))
+
+
+def run_benchmarks(config: SimConfig, net_path: Path, seconds: float = 2.0) -> None:
+    channel = config.channel
+    print(
+        f"channel: M={channel.num_links} links, K={channel.num_rbs} RBs, {seconds:g} s per figure"
+    )
+    for batch in (1, 16, 256, 4096):
+        rate = channel_substeps_per_s(config, batch, seconds)
+        print(f"  batch {batch:>5} envs: {rate:>12,.0f} env sub-steps/s")
+    print(f"max rate search: {max_rate_decisions_per_s(config, seconds):,.0f} decisions/s")
+    rate, vehicles = sumo_periods_per_s(config, net_path, seconds)
+    print(
+        f"sumo: {rate:,.1f} periods/s on {net_path.name} "
+        f"({config.traffic.density_veh_per_h:g} veh/h/approach, mean {vehicles:.1f} vehicles, "
+        f"period {config.timing.period_ms} ms)"
+    )

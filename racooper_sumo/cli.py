@@ -1,0 +1,223 @@
+"""Command line: parse, build the configuration, call library functions, report.
+
+Bad input (a missing file, an out-of-range value, an unknown config key) ends with one line
+``racooper-sumo: error: ...`` on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from racooper_sumo.config import ConfigError, SimConfig, load_config, with_overrides
+from racooper_sumo.scenario import ScenarioError
+
+BUNDLED_NET = (
+    Path(__file__).resolve().parents[1] / "sumo_scenarios" / "intersection" / "intersection.net.xml"
+)
+
+
+class UsageError(Exception):
+    """Wrong command-line usage; the message is the one line the user sees."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, not argparse's usage block
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 1")
+    return value
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--net",
+        type=Path,
+        default=BUNDLED_NET,
+        help="SUMO .net.xml with one four-way junction (default: the bundled intersection)",
+    )
+    parser.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
+    parser.add_argument(
+        "--density", type=_float, help="traffic demand per approach [veh/h] (default 600)"
+    )
+    parser.add_argument(
+        "--speed", type=_float, help="maximum vehicle speed [km/h] (Table I: 0-25; default 25)"
+    )
+    parser.add_argument("--bandwidth-mhz", type=_float, help="total bandwidth B [MHz] (default 3)")
+    parser.add_argument(
+        "--period-ms", type=_positive_int, help="perception period [ms] (default 200)"
+    )
+    parser.add_argument(
+        "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
+    )
+    parser.add_argument("--seed", type=int, help="seed of every random stream (default 0)")
+
+
+def _sim_config(args: argparse.Namespace) -> SimConfig:
+    config = load_config(args.config)
+    overrides: dict[str, Any] = {}
+    if args.density is not None:
+        overrides.setdefault("traffic", {})["density_veh_per_h"] = args.density
+    if args.speed is not None:
+        overrides.setdefault("traffic", {})["max_speed_kmh"] = args.speed
+    if args.bandwidth_mhz is not None:
+        overrides.setdefault("channel", {})["bandwidth_hz"] = args.bandwidth_mhz * 1e6
+    if args.fading is not None:
+        overrides.setdefault("channel", {})["fading_mode"] = args.fading
+    if args.period_ms is not None:
+        overrides.setdefault("timing", {})["period_ms"] = args.period_ms
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    return with_overrides(config, overrides)
+
+
+def _check_net(path: Path) -> None:
+    if not path.is_file():
+        raise ScenarioError(f"net file {path}: not found; pass --net PATH to a SUMO .net.xml")
+
+
+def _cmd_scenario_info(args: argparse.Namespace) -> int:
+    from racooper_sumo.scenario import load_scenario
+
+    _check_net(args.net)
+    info = load_scenario(args.net)
+    print(f"net           {info.net_path}")
+    print(f"junction      {info.junction_id}")
+    print(f"RSU position  x={info.rsu_xy_m[0]:.1f} m, y={info.rsu_xy_m[1]:.1f} m")
+    print(f"edges         {info.num_edges}")
+    for edge in info.incoming_edges:
+        lanes = info.lanes_per_edge[edge]
+        length = info.approach_lengths_m.get(edge, float("nan"))
+        print(f"  in  {edge:<12} {lanes} lanes, {length:.0f} m")
+    for edge in info.outgoing_edges:
+        print(f"  out {edge:<12} {info.lanes_per_edge[edge]} lanes")
+    print(f"buildings     {len(info.buildings)}")
+    for building in info.buildings:
+        print(f"  {building.id:<12} height {building.height_m:.1f} m")
+    return 0
+
+
+def _cmd_scenario_build(args: argparse.Namespace) -> int:
+    from racooper_sumo.scenario import build_net
+
+    out = build_net(args.sources, args.out)
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from racooper_sumo.io import write_csv_atomic
+    from racooper_sumo.rl.evaluate import make_allocators, run_channel_episodes, summarize
+
+    config = _sim_config(args)
+    _check_net(args.net)
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    make_allocators(methods)
+    with tqdm(
+        total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
+    ) as bar:
+        episodes = run_channel_episodes(
+            config, args.net, methods, args.episodes, on_episode=lambda _: bar.update()
+        )
+    summary = summarize(episodes, config.features.num_cells)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv_atomic(episodes, args.out / "episodes.csv")
+    write_csv_atomic(summary, args.out / "summary.csv")
+    shown = ["method", "episodes", "sum_rate_mbps", "sum_rate_mbps_ci95", "delivered_cells"]
+    shown += [c for c in summary.columns if c.startswith("delivered_cells_cav")]
+    shown += ["delivered_fraction"]
+    channel = config.channel
+    print(
+        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
+        f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
+        f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
+        f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
+    )
+    print(summary[shown].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from racooper_sumo.bench import run_benchmarks
+
+    config = _sim_config(args)
+    _check_net(args.net)
+    run_benchmarks(config, args.net, seconds=args.seconds)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="racooper-sumo",
+        description="RACooper co-simulator: SUMO mobility, V2I channel, resource allocation.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    scenario = commands.add_parser("scenario", help="inspect or rebuild a SUMO scenario")
+    scenario_commands = scenario.add_subparsers(dest="scenario_command", required=True)
+    info = scenario_commands.add_parser("info", help="junction, lanes, buildings, RSU position")
+    info.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    info.set_defaults(func=_cmd_scenario_info)
+    build = scenario_commands.add_parser(
+        "build", help="rebuild a .net.xml from .nod.xml/.edg.xml sources with netconvert"
+    )
+    build.add_argument(
+        "--sources", type=Path, default=BUNDLED_NET.parent, help="folder with the sources"
+    )
+    build.add_argument("--out", type=Path, help="output .net.xml (default: beside the sources)")
+    build.set_defaults(func=_cmd_scenario_build)
+
+    run = commands.add_parser("run", help="live SUMO periods through every allocation method")
+    _add_sim_arguments(run)
+    run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
+    run.add_argument(
+        "--methods",
+        default="random,max_rate,max_features",
+        help="comma-separated methods (default: random,max_rate,max_features)",
+    )
+    run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
+    run.set_defaults(func=_cmd_run)
+
+    bench = commands.add_parser("bench", help="print throughput figures")
+    _add_sim_arguments(bench)
+    bench.add_argument(
+        "--seconds", type=_float, default=2.0, help="time budget per figure [s] (default 2)"
+    )
+    bench.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except (UsageError, ConfigError, ScenarioError, ValueError, FileNotFoundError) as exc:
+        print(f"racooper-sumo: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("racooper-sumo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

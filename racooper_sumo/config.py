@@ -1,0 +1,421 @@
+"""Simulation configuration: frozen dataclasses holding the paper's Table I/II defaults.
+
+Every physical quantity carries its unit in its name and is stored in SI (or in the unit its
+name says, e.g. ``_dbm``, ``_ms``). Values are checked when a dataclass is built, so an
+inconsistent configuration fails at load time with a message naming the field and the fix.
+
+A TOML file can override any field; its tables mirror the dataclass tree::
+
+    [channel]
+    bandwidth_hz = 2.5e6
+
+    [timing]
+    period_ms = 100
+
+An unknown key is refused with its dotted path and the keys that are known.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A configuration value or file is invalid; the message names the field and the fix."""
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ConfigError(message)
+
+
+@dataclass(frozen=True)
+class TimingConfig:
+    """One clock: a perception period of T decision steps, each of T_s fading sub-steps.
+
+    Table I: period 200 ms, step 5 ms, small-scale fading update (sub-step) 1 ms.
+    """
+
+    period_ms: int = 200
+    step_ms: int = 5
+    substep_ms: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("period_ms", "step_ms", "substep_ms"):
+            value = getattr(self, name)
+            _require(
+                isinstance(value, int) and not isinstance(value, bool) and value > 0,
+                f"timing.{name}={value!r} must be a positive whole number of milliseconds",
+            )
+        _require(
+            self.period_ms % self.step_ms == 0,
+            f"timing.period_ms={self.period_ms} must be a multiple of "
+            f"timing.step_ms={self.step_ms}",
+        )
+        _require(
+            self.step_ms % self.substep_ms == 0,
+            f"timing.step_ms={self.step_ms} must be a multiple of "
+            f"timing.substep_ms={self.substep_ms}",
+        )
+
+    @property
+    def steps_per_period(self) -> int:
+        """T: decision steps in one period (40 at the defaults)."""
+        return self.period_ms // self.step_ms
+
+    @property
+    def substeps_per_step(self) -> int:
+        """T_s: fading sub-steps in one decision step (5 at the defaults)."""
+        return self.step_ms // self.substep_ms
+
+    @property
+    def period_s(self) -> float:
+        return self.period_ms / 1e3
+
+    @property
+    def substep_s(self) -> float:
+        return self.substep_ms / 1e3
+
+
+@dataclass(frozen=True)
+class ChannelConfig:
+    """V2I channel of Table I (TR 36.885-style urban V2I link budget).
+
+    ``noise_power_dbm`` is the paper's fixed -114 dBm; with ``noise_from_psd`` the noise is
+    ``sigma^2 = N0 W_B`` from ``noise_psd_dbm_per_hz`` instead (the text's Eq. 12 reading).
+    """
+
+    num_links: int = 4
+    num_rbs: int = 2
+    carrier_hz: float = 5.9e9
+    bandwidth_hz: float = 3.0e6
+    rsu_height_m: float = 25.0
+    vehicle_height_m: float = 1.5
+    rsu_antenna_gain_dbi: float = 8.0
+    rsu_noise_figure_db: float = 5.0
+    vehicle_antenna_gain_dbi: float = 3.0
+    vehicle_noise_figure_db: float = 9.0
+    noise_power_dbm: float = -114.0
+    noise_from_psd: bool = False
+    noise_psd_dbm_per_hz: float = -174.0
+    power_levels_dbm: tuple[float, ...] = (23.0, 10.5, -100.0)
+    shadowing_std_db: float = 8.0
+    shadowing_decorrelation_m: float = 50.0
+    fading_mode: str = "doppler"
+
+    def __post_init__(self) -> None:
+        _require(self.num_links >= 1, f"channel.num_links={self.num_links} must be >= 1 (M CAVs)")
+        _require(self.num_rbs >= 1, f"channel.num_rbs={self.num_rbs} must be >= 1 (K RBs)")
+        _require(self.carrier_hz > 0, f"channel.carrier_hz={self.carrier_hz} must be > 0")
+        _require(
+            self.bandwidth_hz > 0,
+            f"channel.bandwidth_hz={self.bandwidth_hz} must be > 0 (e.g. 3e6 for 3 MHz)",
+        )
+        _require(self.rsu_height_m > 0, f"channel.rsu_height_m={self.rsu_height_m} must be > 0")
+        _require(
+            self.vehicle_height_m > 0,
+            f"channel.vehicle_height_m={self.vehicle_height_m} must be > 0",
+        )
+        _require(
+            len(self.power_levels_dbm) >= 1,
+            "channel.power_levels_dbm must list at least one power level",
+        )
+        _require(
+            all(p <= 33.0 for p in self.power_levels_dbm),
+            f"channel.power_levels_dbm={list(self.power_levels_dbm)} must each be <= 33 dBm "
+            "(a V2X UE's maximum)",
+        )
+        _require(
+            self.shadowing_std_db >= 0,
+            f"channel.shadowing_std_db={self.shadowing_std_db} must be >= 0",
+        )
+        _require(
+            self.shadowing_decorrelation_m > 0,
+            f"channel.shadowing_decorrelation_m={self.shadowing_decorrelation_m} must be > 0",
+        )
+        _require(
+            self.fading_mode in ("doppler", "iid"),
+            f"channel.fading_mode={self.fading_mode!r} must be 'doppler' or 'iid'",
+        )
+
+    @property
+    def rb_bandwidth_hz(self) -> float:
+        """W_B = B / K: bandwidth of one resource block [Hz]."""
+        return self.bandwidth_hz / self.num_rbs
+
+    @property
+    def noise_dbm(self) -> float:
+        """sigma^2 [dBm] per RB: Table I's fixed value, or N0 W_B when ``noise_from_psd``."""
+        if self.noise_from_psd:
+            import math
+
+            return self.noise_psd_dbm_per_hz + 10.0 * math.log10(self.rb_bandwidth_hz)
+        return self.noise_power_dbm
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Size of one transmitted BEV cell: C channels of Q bits each (Eq. 13).
+
+    The defaults (a 32x32 fusion map of 256 channels, float32) are V2X-Sim's intermediate
+    fusion map; with them a 3 MHz, 200 ms period carries only part of the map (the paper's regime).
+    """
+
+    grid_cells_x: int = 32
+    grid_cells_y: int = 32
+    channels: int = 256
+    bits_per_value: int = 32
+
+    def __post_init__(self) -> None:
+        for name in ("grid_cells_x", "grid_cells_y", "channels", "bits_per_value"):
+            value = getattr(self, name)
+            _require(
+                isinstance(value, int) and value >= 1,
+                f"features.{name}={value!r} must be a whole number >= 1",
+            )
+
+    @property
+    def bits_per_cell(self) -> int:
+        """C * Q: bits to send one BEV cell."""
+        return self.channels * self.bits_per_value
+
+    @property
+    def num_cells(self) -> int:
+        """H * W: cells of the fusion map."""
+        return self.grid_cells_x * self.grid_cells_y
+
+
+@dataclass(frozen=True)
+class TrafficConfig:
+    """SUMO traffic around the bundled intersection.
+
+    ``density_veh_per_h`` is the demand of each approach (vehicles per hour entering on each of
+    the four incoming roads), drawn as a Poisson process. ``max_speed_kmh`` caps every vehicle's
+    speed (Table I: 0-25 km/h). ``warmup_s`` of simulated time run before the first period so
+    the approaches are populated.
+    """
+
+    density_veh_per_h: float = 600.0
+    max_speed_kmh: float = 25.0
+    warmup_s: float = 60.0
+    turn_left_share: float = 0.25
+    turn_right_share: float = 0.25
+    truck_share: float = 0.1
+    bus_share: float = 0.05
+    cav_range_m: float = 100.0
+
+    def __post_init__(self) -> None:
+        _require(
+            self.density_veh_per_h > 0,
+            f"traffic.density_veh_per_h={self.density_veh_per_h} must be > 0 "
+            "(vehicles per hour per approach)",
+        )
+        _require(
+            0 < self.max_speed_kmh <= 200,
+            f"traffic.max_speed_kmh={self.max_speed_kmh} must be in (0, 200] km/h",
+        )
+        _require(self.warmup_s >= 0, f"traffic.warmup_s={self.warmup_s} must be >= 0")
+        for name in ("turn_left_share", "turn_right_share", "truck_share", "bus_share"):
+            value = getattr(self, name)
+            _require(0 <= value <= 1, f"traffic.{name}={value} must be in [0, 1]")
+        _require(
+            self.turn_left_share + self.turn_right_share <= 1,
+            "traffic.turn_left_share + traffic.turn_right_share must be <= 1",
+        )
+        _require(
+            self.truck_share + self.bus_share <= 1,
+            "traffic.truck_share + traffic.bus_share must be <= 1",
+        )
+        _require(self.cav_range_m > 0, f"traffic.cav_range_m={self.cav_range_m} must be > 0")
+
+    @property
+    def max_speed_mps(self) -> float:
+        return self.max_speed_kmh / 3.6
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """Sensors, BEV grid and detector settings (DESIGN.md "Perception defaults").
+
+    The grid is centred on the RSU: x, y in [-grid_half_extent_m, grid_half_extent_m] in the
+    RSU frame (world axes, origin at the junction centre, z above the ground). Points are
+    voxelised at ``voxel_xy_m`` x ``voxel_z_m`` over [z_min_m, z_max_m]; the encoder reduces the
+    voxel grid to the fusion map of ``FeatureConfig.grid_cells_x`` x ``grid_cells_y`` cells.
+    """
+
+    grid_half_extent_m: float = 32.0
+    z_min_m: float = -0.5
+    z_max_m: float = 4.5
+    voxel_xy_m: float = 0.5
+    voxel_z_m: float = 0.5
+    rsu_lidar_height_m: float = 5.0
+    cav_lidar_mount_m: float = 0.3
+    lidar_beams: int = 32
+    lidar_upper_fov_deg: float = 10.0
+    lidar_lower_fov_deg: float = -30.0
+    lidar_azimuth_steps: int = 1024
+    lidar_range_m: float = 70.0
+    lidar_range_noise_std_m: float = 0.02
+    fusion: str = "max"
+    score_threshold: float = 0.3
+    nms_iou_threshold: float = 0.1
+    max_detections: int = 100
+    focal_alpha: float = 0.25
+    focal_gamma: float = 2.0
+    loss_cls_weight: float = 1.0
+    loss_loc_weight: float = 2.0
+    loss_dir_weight: float = 0.2
+
+    def __post_init__(self) -> None:
+        _require(
+            self.grid_half_extent_m > 0,
+            f"perception.grid_half_extent_m={self.grid_half_extent_m} must be > 0",
+        )
+        _require(
+            self.z_max_m > self.z_min_m,
+            f"perception.z_max_m={self.z_max_m} must exceed z_min_m={self.z_min_m}",
+        )
+        for name in ("voxel_xy_m", "voxel_z_m", "lidar_range_m", "rsu_lidar_height_m"):
+            _require(
+                getattr(self, name) > 0, f"perception.{name}={getattr(self, name)} must be > 0"
+            )
+        cells = 2 * self.grid_half_extent_m / self.voxel_xy_m
+        _require(
+            abs(cells - round(cells)) < 1e-9,
+            f"perception.voxel_xy_m={self.voxel_xy_m} must divide the grid width "
+            f"{2 * self.grid_half_extent_m} m into whole voxels",
+        )
+        depth = (self.z_max_m - self.z_min_m) / self.voxel_z_m
+        _require(
+            abs(depth - round(depth)) < 1e-9,
+            f"perception.voxel_z_m={self.voxel_z_m} must divide z_max_m - z_min_m "
+            "into whole voxels",
+        )
+        _require(
+            self.fusion in ("max", "attention"),
+            f"perception.fusion={self.fusion!r} must be 'max' or 'attention'",
+        )
+        _require(
+            0 <= self.score_threshold < 1,
+            f"perception.score_threshold={self.score_threshold} must be in [0, 1)",
+        )
+        _require(
+            0 < self.nms_iou_threshold <= 1,
+            f"perception.nms_iou_threshold={self.nms_iou_threshold} must be in (0, 1]",
+        )
+
+    @property
+    def voxels_xy(self) -> int:
+        """Voxels along x (and y) of the BEV input."""
+        return round(2 * self.grid_half_extent_m / self.voxel_xy_m)
+
+    @property
+    def voxels_z(self) -> int:
+        """Height bins of the BEV input (its input channels)."""
+        return round((self.z_max_m - self.z_min_m) / self.voxel_z_m)
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of Eq. (21). The text gives lambda_rate = 0.025 (per Mbit/s), lambda_det = 20;
+    Table II prints them the other way round. Set them here to choose."""
+
+    lambda_rate: float = 0.025
+    lambda_det: float = 20.0
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The whole simulation configuration."""
+
+    timing: TimingConfig = field(default_factory=TimingConfig)
+    channel: ChannelConfig = field(default_factory=ChannelConfig)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    traffic: TrafficConfig = field(default_factory=TrafficConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        features, perception = self.features, self.perception
+        for cells, name in (
+            (features.grid_cells_x, "grid_cells_x"),
+            (features.grid_cells_y, "grid_cells_y"),
+        ):
+            ratio = perception.voxels_xy / cells
+            _require(
+                abs(ratio - round(ratio)) < 1e-9 and ratio >= 1,
+                f"features.{name}={cells} must divide the {perception.voxels_xy} BEV voxels "
+                "of the perception grid",
+            )
+
+
+def _coerce(value: Any, annotation: Any, path: str) -> Any:
+    """Convert a TOML value to the field's declared type, or refuse it naming the path."""
+    origin = typing.get_origin(annotation)
+    if annotation is bool:
+        _require(isinstance(value, bool), f"{path}={value!r} must be true or false")
+        return value
+    if annotation is int:
+        _require(
+            isinstance(value, int) and not isinstance(value, bool),
+            f"{path}={value!r} must be a whole number",
+        )
+        return value
+    if annotation is float:
+        _require(
+            isinstance(value, (int, float)) and not isinstance(value, bool),
+            f"{path}={value!r} must be a number",
+        )
+        return float(value)
+    if annotation is str:
+        _require(isinstance(value, str), f"{path}={value!r} must be a string")
+        return value
+    if origin is tuple:
+        _require(isinstance(value, list), f"{path}={value!r} must be a list")
+        (item_type, _) = typing.get_args(annotation)
+        return tuple(_coerce(v, item_type, f"{path}[{i}]") for i, v in enumerate(value))
+    raise ConfigError(f"{path}: unsupported field type {annotation!r}")
+
+
+def _apply(obj: Any, overrides: dict[str, Any], prefix: str) -> Any:
+    hints = typing.get_type_hints(type(obj))
+    known = [f.name for f in dataclasses.fields(obj)]
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        path = f"{prefix}{key}"
+        if key not in known:
+            raise ConfigError(f"config.{path}: unknown key; known: {', '.join(known)}")
+        current = getattr(obj, key)
+        if dataclasses.is_dataclass(current):
+            _require(isinstance(value, dict), f"config.{path} must be a table")
+            changes[key] = _apply(current, value, f"{path}.")
+        else:
+            _require(not isinstance(value, dict), f"config.{path} is a value, not a table")
+            changes[key] = _coerce(value, hints[key], f"config.{path}")
+    return dataclasses.replace(obj, **changes)
+
+
+def with_overrides(config: SimConfig, overrides: dict[str, Any]) -> SimConfig:
+    """Return ``config`` with a nested dict of overrides applied (strict: unknown keys refused)."""
+    return _apply(config, overrides, "")
+
+
+def load_config(path: str | Path | None = None, base: SimConfig | None = None) -> SimConfig:
+    """Defaults, overridden by the TOML file at ``path`` when given."""
+    config = base if base is not None else SimConfig()
+    if path is None:
+        return config
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file {path}: not found; pass an existing .toml file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {path}: not valid TOML ({exc})") from None
+    return with_overrides(config, data)

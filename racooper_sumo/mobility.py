@@ -1,0 +1,415 @@
+"""Vehicle mobility from SUMO through libsumo: traffic demand, one step per perception period,
+snapshot arrays of the vehicles, and the choice of CAVs around the RSU.
+
+Coordinates are SUMO/net coordinates [m] (the bundled net has the RSU junction at the origin);
+headings are counter-clockwise from +x (east) [rad], wrapped to (-pi, pi].
+
+Traffic (``write_routes``): every incoming edge of the RSU junction gets one SUMO flow per
+movement (left / straight / right, from the net geometry) with Poisson departures
+(``period="exp(rate)"``); the rates of an approach sum to ``density_veh_per_h / 3600`` [veh/s].
+Vehicle types are drawn per vehicle from a ``vTypeDistribution`` (car, truck, bus). Every type's
+``maxSpeed`` and ``desiredMaxSpeed`` are the speed cap and its speed factor is at most 1, so each
+vehicle cruises at ``speedFactor * cap <= cap``. SUMO's own RNG, seeded from the instance's
+``numpy.random.SeedSequence``, realises the arrivals, types and speed factors; the route file
+itself is a deterministic function of the configuration and the net.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import NamedTuple
+
+import libsumo
+import numpy as np
+
+from racooper_sumo.config import TrafficConfig
+from racooper_sumo.scenario import ScenarioError, ScenarioInfo, load_scenario
+
+
+class VehicleTypeSpec(NamedTuple):
+    """Body of one SUMO vehicle type [m] and its SUMO vehicle class."""
+
+    length_m: float
+    width_m: float
+    height_m: float
+    vclass: str
+
+
+VEHICLE_TYPES = {
+    "car": VehicleTypeSpec(4.5, 1.8, 1.5, "passenger"),
+    "truck": VehicleTypeSpec(8.0, 2.5, 3.5, "truck"),
+    "bus": VehicleTypeSpec(12.0, 2.55, 3.2, "bus"),
+}
+"""The vehicle types of the generated traffic (V2X-Sim/CARLA-like sizes)."""
+
+SPEED_FACTOR = "normc(0.9,0.1,0.5,1.0)"
+"""Per-vehicle factor on the speed cap: normal, mean 0.9, sd 0.1, clipped to [0.5, 1.0]."""
+
+TIME_TO_TELEPORT_S = 60.0
+"""SUMO --time-to-teleport: a vehicle stuck this long [s] (a gridlock in the junction) is
+moved ahead along its route; while teleporting it is not in the snapshot."""
+
+MAX_DEPART_DELAY_S = 30.0
+"""SUMO --max-depart-delay: a vehicle that cannot enter its approach for this long [s] is
+dropped. Above the crossing's capacity (roughly 800-1000 veh/h per approach at a 25 km/h cap)
+the approaches then hold full queues instead of an ever-growing backlog of waiting insertions."""
+
+ROUTE_DURATION_S = 86_400.0
+"""End of the generated flows [s of simulated time]: one day, longer than any run."""
+
+MOVEMENT_KINDS = ("left", "straight", "right")
+
+
+class VehicleSnapshot(NamedTuple):
+    """The vehicles in the network at ``time_s`` [s], one entry per vehicle, SUMO's order.
+
+    ``x_m``, ``y_m``: centre of the vehicle's body [m] (SUMO reports the front bumper; this is
+    shifted back by half the length along the heading). ``heading_rad``: counter-clockwise from
+    +x, in (-pi, pi]. ``speed_mps`` [m/s]; ``length_m``, ``width_m``, ``height_m`` [m]. Float
+    arrays are float64, shape [N]; ``ids`` and ``vtype`` are str arrays [N]. Vehicles that are
+    teleporting (on no lane) are left out.
+    """
+
+    time_s: float
+    ids: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_rad: np.ndarray
+    speed_mps: np.ndarray
+    length_m: np.ndarray
+    width_m: np.ndarray
+    height_m: np.ndarray
+    vtype: np.ndarray
+
+    @property
+    def num_vehicles(self) -> int:
+        return len(self.ids)
+
+
+class CavSelection(NamedTuple):
+    """The M CAV slots of a period. Shape [M] each.
+
+    ``indices`` into the snapshot's arrays, -1 for a padded slot; ``mask`` True where the slot
+    holds a vehicle; ``ids`` the vehicle ids, "" for a padded slot.
+    """
+
+    indices: np.ndarray
+    mask: np.ndarray
+    ids: np.ndarray
+
+
+def heading_from_sumo_angle(angle_deg: np.ndarray) -> np.ndarray:
+    """Heading [rad] counter-clockwise from +x, in (-pi, pi], from SUMO's angle [deg]
+    (clockwise from north)."""
+    heading_rad = np.pi / 2 - np.radians(angle_deg)
+    return np.pi - np.mod(np.pi - heading_rad, 2 * np.pi)
+
+
+def select_cavs(
+    snapshot: VehicleSnapshot,
+    rsu_xy_m: tuple[float, float],
+    num_cavs: int,
+    range_m: float,
+) -> CavSelection:
+    """The ``num_cavs`` vehicles nearest the RSU (2-D distance) within ``range_m`` [m].
+
+    Slots are sorted by distance, ties by id; when fewer vehicles are in range the remaining
+    slots are padded (index -1, mask False, id "").
+    """
+    if isinstance(num_cavs, bool) or not isinstance(num_cavs, (int, np.integer)) or num_cavs < 0:
+        raise ValueError(f"num_cavs={num_cavs!r} must be a whole number >= 0")
+    if not range_m > 0:
+        raise ValueError(f"range_m={range_m!r} must be > 0 [m]")
+    distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
+    in_range = np.flatnonzero(distance_m <= range_m)
+    order = np.lexsort((snapshot.ids[in_range], distance_m[in_range]))
+    chosen = in_range[order][:num_cavs]
+    indices = np.full(num_cavs, -1, dtype=np.int64)
+    indices[: len(chosen)] = chosen
+    mask = indices >= 0
+    ids = np.full(num_cavs, "", dtype=object)
+    ids[: len(chosen)] = snapshot.ids[chosen]
+    return CavSelection(indices=indices, mask=mask, ids=ids.astype(str))
+
+
+def movement_rates_per_s(
+    traffic: TrafficConfig, scenario: ScenarioInfo
+) -> dict[tuple[str, str], float]:
+    """Poisson departure rate [veh/s] of each movement (from_edge, to_edge) of the RSU junction.
+
+    Each approach carries ``density_veh_per_h / 3600``, split by the turn shares (straight: the
+    rest); several exits of one kind share it equally; a kind the approach lacks hands its share
+    to the kinds it has, in proportion.
+    """
+    share = {
+        "left": traffic.turn_left_share,
+        "right": traffic.turn_right_share,
+        "straight": 1.0 - traffic.turn_left_share - traffic.turn_right_share,
+    }
+    approach_rate_per_s = traffic.density_veh_per_h / 3600.0
+    rates: dict[tuple[str, str], float] = {}
+    for from_edge in scenario.incoming_edges:
+        exits = [m for m in scenario.movements if m.from_edge == from_edge]
+        if not exits:
+            continue
+        counts = {kind: sum(m.turn == kind for m in exits) for kind in MOVEMENT_KINDS}
+        present_share = sum(share[kind] for kind in MOVEMENT_KINDS if counts[kind])
+        if present_share <= 0:
+            raise ScenarioError(
+                f"SUMO net {scenario.net_path}: approach {from_edge} has only "
+                f"{', '.join(k for k in MOVEMENT_KINDS if counts[k])} exits, whose traffic "
+                "shares are all 0; raise traffic.turn_left_share / turn_right_share"
+            )
+        for m in exits:
+            rate = approach_rate_per_s * share[m.turn] / present_share / counts[m.turn]
+            if rate > 0:
+                rates[(m.from_edge, m.to_edge)] = rate
+    if not rates:
+        raise ScenarioError(
+            f"SUMO net {scenario.net_path}: junction {scenario.junction_id} has no way through "
+            "it (no connections from an incoming to an outgoing edge); check the net's connections"
+        )
+    return rates
+
+
+def _vtype_shares(traffic: TrafficConfig) -> dict[str, float]:
+    return {
+        "car": max(0.0, 1.0 - traffic.truck_share - traffic.bus_share),
+        "truck": traffic.truck_share,
+        "bus": traffic.bus_share,
+    }
+
+
+def write_routes(
+    path: str | Path,
+    traffic: TrafficConfig,
+    scenario: ScenarioInfo,
+    duration_s: float = ROUTE_DURATION_S,
+) -> Path:
+    """Write the SUMO route file (``.rou.xml``) of the traffic demand; returns its path.
+
+    One ``<flow>`` per movement of ``movement_rates_per_s`` from t = 0 to ``duration_s``, with
+    ``period="exp(rate)"`` (exponential gaps: a Poisson process), type drawn from the
+    ``mixed`` vTypeDistribution, ``departLane="best"`` (the lane that leads to the exit) and
+    ``departSpeed="max"`` (as fast as safe).
+    """
+    if not duration_s > 0:
+        raise ValueError(f"duration_s={duration_s!r} must be > 0 [s]")
+    path = Path(path)
+    cap_mps = f"{traffic.max_speed_mps:.6f}"
+    root = ET.Element("routes")
+    distribution = ET.SubElement(root, "vTypeDistribution", id="mixed")
+    for name, vtype_share in _vtype_shares(traffic).items():
+        spec = VEHICLE_TYPES[name]
+        ET.SubElement(
+            distribution,
+            "vType",
+            id=name,
+            vClass=spec.vclass,
+            length=f"{spec.length_m}",
+            width=f"{spec.width_m}",
+            height=f"{spec.height_m}",
+            maxSpeed=cap_mps,
+            desiredMaxSpeed=cap_mps,
+            speedFactor=SPEED_FACTOR,
+            probability=f"{vtype_share:.6f}",
+        )
+    for (from_edge, to_edge), rate_per_s in movement_rates_per_s(traffic, scenario).items():
+        route_id = f"{from_edge}_{to_edge}"
+        ET.SubElement(root, "route", id=route_id, edges=f"{from_edge} {to_edge}")
+        ET.SubElement(
+            root,
+            "flow",
+            id=route_id,
+            type="mixed",
+            route=route_id,
+            begin="0",
+            end=f"{duration_s:.3f}",
+            period=f"exp({rate_per_s:.9f})",
+            departLane="best",
+            departSpeed="max",
+        )
+    ET.indent(root)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ET.ElementTree(root).write(path, encoding="UTF-8", xml_declaration=True)
+    return path
+
+
+_active: SumoMobility | None = None
+"""The SumoMobility whose simulation libsumo runs now (libsumo holds one per process)."""
+
+
+class SumoMobility:
+    """One SUMO simulation of the scenario, advanced one perception period per step.
+
+    SUMO's step length is the period, so ``step_period`` is exactly one SUMO step. SUMO's
+    ``--seed`` comes from ``numpy.random.SeedSequence(seed)`` (or from ``seed`` itself when it
+    is a SeedSequence, e.g. a child the caller spawned for mobility): the same seed gives
+    identical snapshots. libsumo runs one simulation per process, so only one instance can be
+    started at a time.
+    """
+
+    def __init__(
+        self,
+        net_path: str | Path,
+        traffic: TrafficConfig,
+        period_s: float,
+        seed: int | np.random.SeedSequence,
+        buildings_path: str | Path | None = None,
+        work_dir: str | Path | None = None,
+    ) -> None:
+        if not period_s > 0 or abs(period_s * 1e3 - round(period_s * 1e3)) > 1e-9:
+            raise ValueError(
+                f"period_s={period_s!r} must be > 0 and a whole number of milliseconds "
+                "(SUMO's time resolution)"
+            )
+        self.scenario: ScenarioInfo = load_scenario(net_path, buildings_path)
+        self.traffic = traffic
+        self.period_s = float(period_s)
+        if isinstance(seed, np.random.SeedSequence):
+            seed_sequence = seed
+        else:
+            seed_sequence = np.random.SeedSequence(seed)
+        self.seed = seed
+        self.sumo_seed = int(seed_sequence.generate_state(1)[0] % (2**31 - 1))
+        self.work_dir = Path(work_dir) if work_dir is not None else None
+        self.warmup_steps = int(round(traffic.warmup_s / self.period_s))
+        self.routes_path: Path | None = None
+        self._tmp: tempfile.TemporaryDirectory | None = None
+        self._body: dict[str, tuple[float, float, float, str]] = {}
+        self._started = False
+
+    @property
+    def rsu_xy_m(self) -> tuple[float, float]:
+        """RSU position [m]: the centre of the scenario's main junction."""
+        return self.scenario.rsu_xy_m
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time [s]."""
+        self._require_started()
+        return float(libsumo.simulation.getTime())
+
+    def sumo_command(self, routes_path: Path) -> list[str]:
+        """The SUMO command line of this simulation."""
+        return [
+            "sumo",
+            "-n", str(self.scenario.net_path),
+            "-r", str(routes_path),
+            "--step-length", f"{self.period_s:.3f}",
+            "--seed", str(self.sumo_seed),
+            "--no-step-log", "true",
+            "--no-warnings", "true",
+            "--duration-log.disable", "true",
+            "--time-to-teleport", f"{TIME_TO_TELEPORT_S:g}",
+            "--max-depart-delay", f"{MAX_DEPART_DELAY_S:g}",
+            # Overlaps of the simple car-following model are reported, not teleported away.
+            "--collision.action", "warn",
+        ]  # fmt: skip
+
+    def start(self) -> SumoMobility:
+        """Write the routes, start SUMO and run the warm-up (``traffic.warmup_s`` rounded to
+        whole periods)."""
+        global _active
+        if self._started:
+            raise RuntimeError("this SumoMobility is already started; call close() first")
+        if _active is not None or libsumo.simulation.isLoaded():
+            raise RuntimeError(
+                "libsumo runs one simulation per process; close the other or use a separate process"
+            )
+        if self.work_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="racooper_sumo_")
+            route_dir = Path(self._tmp.name)
+        else:
+            route_dir = self.work_dir
+        self.routes_path = write_routes(route_dir / "traffic.rou.xml", self.traffic, self.scenario)
+        try:
+            libsumo.start(self.sumo_command(self.routes_path))
+        except libsumo.TraCIException as exc:
+            if libsumo.simulation.isLoaded():
+                libsumo.close()
+            self._cleanup()
+            raise ScenarioError(
+                f"SUMO could not load net {self.scenario.net_path} with routes "
+                f"{self.routes_path}: {str(exc).strip()}"
+            ) from None
+        _active = self
+        self._started = True
+        for _ in range(self.warmup_steps):
+            libsumo.simulationStep()
+        return self
+
+    def step_period(self) -> VehicleSnapshot:
+        """Advance SUMO by one step (one period) and return the new snapshot."""
+        self._require_started()
+        libsumo.simulationStep()
+        return self.snapshot()
+
+    def snapshot(self) -> VehicleSnapshot:
+        """The vehicles in the network now (none teleporting)."""
+        self._require_started()
+        vehicle = libsumo.vehicle
+        ids = [v for v in vehicle.getIDList() if vehicle.getLaneID(v)]
+        # A vehicle's body and type never change here: read them once, when it is first seen.
+        body = {v: self._body.get(v) or self._read_body(v) for v in ids}
+        self._body = body
+        n = len(ids)
+        front_xy_m = np.array([vehicle.getPosition(v) for v in ids], dtype=np.float64)
+        front_xy_m = front_xy_m.reshape(n, 2)
+        angle_deg = np.array([vehicle.getAngle(v) for v in ids], dtype=np.float64)
+        speed_mps = np.array([vehicle.getSpeed(v) for v in ids], dtype=np.float64)
+        dims = np.array([body[v][:3] for v in ids], dtype=np.float64).reshape(n, 3)
+        heading_rad = heading_from_sumo_angle(angle_deg)
+        half_length_m = 0.5 * dims[:, 0]
+        return VehicleSnapshot(
+            time_s=float(libsumo.simulation.getTime()),
+            ids=np.array(ids, dtype=str),
+            x_m=front_xy_m[:, 0] - half_length_m * np.cos(heading_rad),
+            y_m=front_xy_m[:, 1] - half_length_m * np.sin(heading_rad),
+            heading_rad=heading_rad,
+            speed_mps=speed_mps,
+            length_m=dims[:, 0].copy(),
+            width_m=dims[:, 1].copy(),
+            height_m=dims[:, 2].copy(),
+            vtype=np.array([body[v][3] for v in ids], dtype=str),
+        )
+
+    def close(self) -> None:
+        """Stop SUMO (if started) and remove the temporary route file."""
+        global _active
+        if self._started:
+            if libsumo.simulation.isLoaded():
+                libsumo.close()
+            self._started = False
+            _active = None
+            self._body = {}
+        self._cleanup()
+
+    def __enter__(self) -> SumoMobility:
+        return self.start()
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    @staticmethod
+    def _read_body(vehicle_id: str) -> tuple[float, float, float, str]:
+        vehicle = libsumo.vehicle
+        return (
+            vehicle.getLength(vehicle_id),
+            vehicle.getWidth(vehicle_id),
+            vehicle.getHeight(vehicle_id),
+            vehicle.getTypeID(vehicle_id),
+        )
+
+    def _require_started(self) -> None:
+        if not self._started:
+            raise RuntimeError(
+                "SumoMobility is not started; call start() or use it in a with block"
+            )
+
+    def _cleanup(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None

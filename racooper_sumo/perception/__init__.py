@@ -1,0 +1,1 @@
+"""Perception: BEV features, confidence maps, feature selection and fusion (paper Sec. II)."""

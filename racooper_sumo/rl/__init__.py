@@ -1,0 +1,1 @@
+"""Resource allocation: allocators, evaluation loop, and (later) the RL environment and agents."""

@@ -1,0 +1,165 @@
+"""Resource allocators: the interface every method implements, and the paper's baselines.
+
+An allocator sees the channel state at decision time (the CSI of the step's first sub-step)
+and each link's remaining value, and returns one RB and one power level per link. The
+RACooper agent implements the same interface, so every method runs through one evaluation loop.
+
+Baselines (paper Section V-A):
+- Random: each link draws an RB and a power level uniformly.
+- Max Rate: exhaustive search over every RB x power choice of every link, (K P)^M joint
+  actions (1296 at M=4, K=2, P=3), all evaluated in one vectorised call of Eq. (12).
+- Max Features: the K links with most remaining value, one per RB, at the maximum power;
+  the other links stay silent.
+"""
+
+from __future__ import annotations
+
+import itertools
+from functools import lru_cache
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from racooper_sumo.phy.rates import link_rates_bps
+
+NO_RB = -1
+"""RB index of a silent link (transmits nothing, interferes with nobody)."""
+
+
+class AllocationContext(NamedTuple):
+    """What an allocator knows at the start of a decision step (one environment)."""
+
+    gain_lin: np.ndarray
+    """alpha_m |h_m^k|^2 at decision time, linear, antenna gains included. Shape [M, K]."""
+    large_scale_gain_db: np.ndarray
+    """alpha_m [dB] (path loss, shadowing, antennas). Shape [M]."""
+    remaining_value: np.ndarray
+    """v_m^t (Eq. 19): value the RSU still expects from link m. Shape [M]."""
+    link_mask: np.ndarray
+    """True where the link has a CAV behind it (False: padded slot). Shape [M], bool."""
+    power_levels_w: np.ndarray
+    """Selectable transmit powers [W]. Shape [P]."""
+    noise_w: float
+    """Noise power per RB [W]."""
+    rb_bandwidth_hz: float
+    """W_B [Hz]."""
+
+
+class Allocation(NamedTuple):
+    """One decision: RB per link (``NO_RB`` for silent) and an index into the power levels."""
+
+    rb_index: np.ndarray
+    """Shape [M], int, in [0, K) or NO_RB."""
+    power_index: np.ndarray
+    """Shape [M], int, in [0, P)."""
+
+
+class Allocator(Protocol):
+    """Interface shared by the baselines and the learned agents."""
+
+    name: str
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start of an episode; ``rng`` is this method's own stream for the episode."""
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        """Pick the allocation for one decision step."""
+
+
+def _silence_padded(allocation: Allocation, link_mask: np.ndarray) -> Allocation:
+    rb_index = np.where(link_mask, allocation.rb_index, NO_RB)
+    return Allocation(rb_index=rb_index.astype(np.int64), power_index=allocation.power_index)
+
+
+class RandomAllocator:
+    """Random: an RB and a power level drawn uniformly per link, every step."""
+
+    name = "random"
+
+    def __init__(self) -> None:
+        self._rng = np.random.default_rng(0)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        num_links, num_rbs = context.gain_lin.shape
+        allocation = Allocation(
+            rb_index=self._rng.integers(0, num_rbs, size=num_links),
+            power_index=self._rng.integers(0, len(context.power_levels_w), size=num_links),
+        )
+        return _silence_padded(allocation, context.link_mask)
+
+
+@lru_cache(maxsize=16)
+def joint_actions(num_links: int, num_rbs: int, num_powers: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every joint (RB, power) choice of every link: two int arrays [(K P)^M, M]."""
+    per_link = list(itertools.product(range(num_rbs), range(num_powers)))
+    combos = np.array(list(itertools.product(per_link, repeat=num_links)), dtype=np.int64)
+    rb_index, power_index = combos[..., 0], combos[..., 1]
+    rb_index.setflags(write=False)
+    power_index.setflags(write=False)
+    return rb_index, power_index
+
+
+class MaxRateAllocator:
+    """Max Rate: the joint RB x power choice of highest sum rate on the decision-time CSI."""
+
+    name = "max_rate"
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        num_links, num_rbs = context.gain_lin.shape
+        rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
+        rates_bps = link_rates_bps(
+            context.gain_lin[None],
+            rb_index,
+            context.power_levels_w[power_index],
+            context.noise_w,
+            context.rb_bandwidth_hz,
+        )
+        best = int(np.argmax(rates_bps.sum(axis=-1)))
+        allocation = Allocation(
+            rb_index=rb_index[best].copy(), power_index=power_index[best].copy()
+        )
+        return _silence_padded(allocation, context.link_mask)
+
+
+class MaxFeaturesAllocator:
+    """Max Features: the K links with most remaining value, on different RBs, at max power.
+
+    The paper leaves open which selected link gets which RB; here the link with most remaining
+    value takes its better RB (by decision-time CSI), the next takes the best RB still free, and
+    so on. Links with nothing left are never selected; unselected links stay silent.
+    """
+
+    name = "max_features"
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        num_links, num_rbs = context.gain_lin.shape
+        value = np.where(context.link_mask, context.remaining_value, 0.0)
+        # Stable sort on -value: ties go to the lower link index, so the choice is reproducible.
+        order = np.argsort(-value, kind="stable")[:num_rbs]
+        rb_index = np.full(num_links, NO_RB, dtype=np.int64)
+        free = np.ones(num_rbs, dtype=bool)
+        for link in order:
+            if value[link] <= 0:
+                break
+            rb = int(np.argmax(np.where(free, context.gain_lin[link], -np.inf)))
+            rb_index[link] = rb
+            free[rb] = False
+        max_power = int(np.argmax(context.power_levels_w))
+        return Allocation(rb_index=rb_index, power_index=np.full(num_links, max_power))
+
+
+BASELINES: dict[str, type] = {
+    RandomAllocator.name: RandomAllocator,
+    MaxRateAllocator.name: MaxRateAllocator,
+    MaxFeaturesAllocator.name: MaxFeaturesAllocator,
+}
+"""Baseline allocators by their method name (the ``method`` column of the results)."""

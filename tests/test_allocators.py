@@ -1,0 +1,105 @@
+"""Baseline allocators against brute force and their definitions."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from racooper_sumo.phy.units import dbm_to_w
+from racooper_sumo.rl.allocators import (
+    NO_RB,
+    AllocationContext,
+    MaxFeaturesAllocator,
+    MaxRateAllocator,
+    RandomAllocator,
+    joint_actions,
+)
+
+POWERS_W = dbm_to_w(np.array([23.0, 10.5, -100.0]))
+NOISE_W = float(dbm_to_w(-114.0))
+RB_HZ = 1.5e6
+
+
+def _context(gain_lin, remaining=None, mask=None):
+    num_links = gain_lin.shape[0]
+    return AllocationContext(
+        gain_lin=gain_lin,
+        large_scale_gain_db=np.zeros(num_links),
+        remaining_value=np.ones(num_links) if remaining is None else remaining,
+        link_mask=np.ones(num_links, bool) if mask is None else mask,
+        power_levels_w=POWERS_W,
+        noise_w=NOISE_W,
+        rb_bandwidth_hz=RB_HZ,
+    )
+
+
+def _sum_rate_by_hand(gain_lin, rbs, powers_w):
+    """Eq. (10)-(12) written out link by link, independent of phy.rates."""
+    total = 0.0
+    for m, (k, p) in enumerate(zip(rbs, powers_w, strict=True)):
+        interference = sum(
+            powers_w[j] * gain_lin[j, k] for j in range(len(rbs)) if j != m and rbs[j] == k
+        )
+        total += RB_HZ * np.log2(1 + p * gain_lin[m, k] / (interference + NOISE_W))
+    return total
+
+
+def test_joint_actions_enumerates_every_choice():
+    rb, power = joint_actions(4, 2, 3)
+    assert rb.shape == (1296, 4)
+    assert len({tuple(r) + tuple(p) for r, p in zip(rb, power, strict=True)}) == 1296
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_max_rate_equals_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    num_links, num_rbs = 4, 2
+    gain_lin = 10 ** (rng.uniform(-115, -85, size=(num_links, num_rbs)) / 10)
+    best = -1.0
+    per_link = list(itertools.product(range(num_rbs), range(len(POWERS_W))))
+    for choice in itertools.product(per_link, repeat=num_links):
+        rbs = [c[0] for c in choice]
+        powers = [POWERS_W[c[1]] for c in choice]
+        best = max(best, _sum_rate_by_hand(gain_lin, rbs, powers))
+    allocation = MaxRateAllocator().allocate(_context(gain_lin))
+    achieved = _sum_rate_by_hand(gain_lin, allocation.rb_index, POWERS_W[allocation.power_index])
+    assert achieved == pytest.approx(best, rel=1e-9)
+
+
+def test_max_rate_silences_padded_links():
+    gain_lin = np.full((4, 2), 1e-10)
+    gain_lin[2:] = 0.0
+    mask = np.array([True, True, False, False])
+    allocation = MaxRateAllocator().allocate(_context(gain_lin, mask=mask))
+    assert list(allocation.rb_index[2:]) == [NO_RB, NO_RB]
+    # Two real links and two RBs: the best is one link per RB at full power.
+    assert sorted(allocation.rb_index[:2]) == [0, 1]
+    assert list(allocation.power_index[:2]) == [0, 0]
+
+
+def test_max_features_picks_two_most_remaining_on_different_rbs_at_max_power():
+    gain_lin = np.array([[1e-10, 2e-10], [3e-10, 1e-10], [1e-10, 1e-10], [5e-10, 5e-10]])
+    remaining = np.array([10.0, 500.0, 300.0, 0.0])
+    allocation = MaxFeaturesAllocator().allocate(_context(gain_lin, remaining))
+    assert allocation.rb_index[1] == 0  # most remaining takes its better RB
+    assert allocation.rb_index[2] == 1  # next takes the other RB
+    assert allocation.rb_index[0] == NO_RB and allocation.rb_index[3] == NO_RB
+    assert np.all(POWERS_W[allocation.power_index[[1, 2]]] == POWERS_W.max())
+
+
+def test_max_features_never_selects_links_with_nothing_left():
+    gain_lin = np.ones((4, 2)) * 1e-10
+    remaining = np.array([0.0, 0.0, 4.0, 0.0])
+    allocation = MaxFeaturesAllocator().allocate(_context(gain_lin, remaining))
+    assert list(allocation.rb_index) == [NO_RB, NO_RB, 0, NO_RB]
+
+
+def test_random_is_uniform_and_seeded():
+    gain_lin = np.ones((4, 2)) * 1e-10
+    allocator = RandomAllocator()
+    allocator.reset(np.random.default_rng(3))
+    draws = np.array([allocator.allocate(_context(gain_lin)).rb_index for _ in range(4000)])
+    assert abs(draws.mean() - 0.5) < 0.03
+    allocator.reset(np.random.default_rng(3))
+    again = np.array([allocator.allocate(_context(gain_lin)).rb_index for _ in range(4000)])
+    assert np.array_equal(draws, again)

@@ -1,0 +1,116 @@
+"""The command line end to end on the bundled net, in a subprocess as a user runs it."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from racooper_sumo.cli import BUNDLED_NET
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "racooper_sumo.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+def test_scenario_info_reports_junction_and_buildings():
+    result = _cli("scenario", "info", "--net", str(BUNDLED_NET))
+    assert result.returncode == 0, result.stderr
+    assert "RSU position" in result.stdout
+    assert "buildings     4" in result.stdout
+
+
+def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
+    config = tmp_path / "quick.toml"
+    config.write_text("[traffic]\nwarmup_s = 45.0\n")
+    out = tmp_path / "out"
+    result = _cli(
+        "run",
+        "--net",
+        str(BUNDLED_NET),
+        "--config",
+        str(config),
+        "--episodes",
+        "3",
+        "--density",
+        "900",
+        "--speed",
+        "20",
+        "--bandwidth-mhz",
+        "3",
+        "--period-ms",
+        "200",
+        "--seed",
+        "4",
+        "--out",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr
+    summary = pd.read_csv(out / "summary.csv")
+    episodes = pd.read_csv(out / "episodes.csv")
+    assert set(summary["method"]) == {"random", "max_rate", "max_features"}
+    assert {"sum_rate_mbps", "delivered_cells", "delivered_fraction"} <= set(summary.columns)
+    assert len(episodes) == 9
+    rate = summary.set_index("method")["sum_rate_mbps"]
+    # Max Rate maximises the decision-time sum rate: on the same channel it beats Random.
+    assert rate["max_rate"] > rate["random"]
+    assert (summary["delivered_fraction"] > 0).all() and (summary["delivered_fraction"] <= 1).all()
+    for method in ("random", "max_rate", "max_features"):
+        assert method in result.stdout
+    # Same seed, same numbers.
+    again = _cli(
+        "run",
+        "--net",
+        str(BUNDLED_NET),
+        "--config",
+        str(config),
+        "--episodes",
+        "3",
+        "--density",
+        "900",
+        "--speed",
+        "20",
+        "--seed",
+        "4",
+        "--out",
+        str(tmp_path / "again"),
+    )
+    assert again.returncode == 0, again.stderr
+    pd.testing.assert_frame_equal(episodes, pd.read_csv(tmp_path / "again" / "episodes.csv"))
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["run", "--net", "missing.net.xml"], "missing.net.xml"),
+        (["run", "--bandwidth-mhz", "-1"], "bandwidth_hz"),
+        (["run", "--period-ms", "198"], "period_ms=198"),
+        (["run", "--episodes", "0"], "--episodes"),
+        (["run", "--methods", "max_rate,oracle"], "oracle"),
+        (["run", "--speed", "fast"], "--speed"),
+        (["scenario", "info", "--net", "nope.xml"], "nope.xml"),
+    ],
+)
+def test_bad_input_gives_one_line_and_nonzero_exit(args, fragment, tmp_path):
+    result = _cli(*args, "--out", str(tmp_path / "o")) if args[0] == "run" else _cli(*args)
+    assert result.returncode != 0
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert fragment in lines[0]
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_config_key_is_one_line(tmp_path):
+    config = tmp_path / "bad.toml"
+    config.write_text("[channel]\nbandwidht_hz = 1e6\n")
+    result = _cli("run", "--config", str(config), "--out", str(tmp_path / "o"))
+    assert result.returncode == 2
+    assert "config.channel.bandwidht_hz: unknown key" in result.stderr
+    assert "Traceback" not in result.stderr
