@@ -156,6 +156,85 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_record(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from racooper_sumo.perception.datasets import record
+
+    config = _sim_config(args)
+    _check_net(args.net)
+    with tqdm(total=args.frames, desc="frames", unit="frame", disable=None, file=sys.stderr) as bar:
+
+        def progress(state) -> None:
+            bar.update(state.frames_done - bar.n)
+
+        out = record(
+            config,
+            args.net,
+            args.frames,
+            args.out,
+            scene_frames=args.scene_frames,
+            gap_periods=args.gap_periods,
+            progress=progress,
+        )
+    print(f"wrote {args.frames} frames to {out}")
+    return 0
+
+
+def _load_split(args: argparse.Namespace, config: SimConfig):
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.perception.detector import load_samples, split_by_scene
+
+    dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
+    split = split_by_scene(dataset, val_frames=args.val_frames, test_frames=args.test_frames)
+    return dataset, split, load_samples
+
+
+def _cmd_perception_train(args: argparse.Namespace) -> int:
+    from racooper_sumo.perception.detector import DEFAULT_WEIGHTS, train_detector
+    from racooper_sumo.perception.model import BevDetector
+
+    config = load_config(args.config)
+    dataset, split, load_samples = _load_split(args, config)
+    print(
+        f"{args.data}: {len(dataset)} frames in {len(dataset.scenes)} scenes; "
+        f"train {len(split.train)}, val {len(split.val)}, test {len(split.test)} frames"
+    )
+    train = load_samples(dataset, split.train, config.perception)
+    val = load_samples(dataset, split.val, config.perception)
+    torch_seed = config.seed
+    model = BevDetector(config.perception, config.features)
+    out = args.out or DEFAULT_WEIGHTS
+    train_detector(
+        model,
+        train,
+        val,
+        epochs=args.epochs,
+        checkpoint_path=out,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        seed=torch_seed,
+        resume=args.resume,
+    )
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_perception_eval(args: argparse.Namespace) -> int:
+    from racooper_sumo.perception.detector import evaluate_bounds, load_detector
+
+    config = load_config(args.config)
+    dataset, split, load_samples = _load_split(args, config)
+    model = load_detector(args.weights, config.perception, config.features)
+    test = load_samples(dataset, split.test, config.perception)
+    results = evaluate_bounds(model, test)
+    print(f"{len(test)} test frames of {args.data}")
+    print(f"{'setting':<12} {'AP@0.5':>8} {'AP@0.7':>8} {'L_det':>8}")
+    for r in results:
+        print(f"{r.setting:<12} {100 * r.ap50:>8.1f} {100 * r.ap70:>8.1f} {r.det_loss:>8.3f}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from racooper_sumo.bench import run_benchmarks
 
@@ -196,6 +275,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
     run.set_defaults(func=_cmd_run)
+
+    record = commands.add_parser(
+        "record", help="record SUMO periods with synthetic LiDAR in the V2X-Sim 2.0 layout"
+    )
+    _add_sim_arguments(record)
+    record.add_argument("--frames", type=_positive_int, required=True, help="frames to record")
+    record.add_argument("--out", type=Path, required=True, help="new (or empty) output folder")
+    record.add_argument(
+        "--scene-frames", type=_positive_int, default=100, help="frames per scene (default 100)"
+    )
+    record.add_argument(
+        "--gap-periods", type=int, default=25, help="SUMO periods between scenes (default 25)"
+    )
+    record.set_defaults(func=_cmd_record)
+
+    perception = commands.add_parser("perception", help="train or evaluate the BEV detector")
+    perception_commands = perception.add_subparsers(dest="perception_command", required=True)
+    for name, func, helptext in (
+        ("train", _cmd_perception_train, "train the detector on a recording"),
+        ("eval", _cmd_perception_eval, "AP of the bounds on the test split"),
+    ):
+        sub = perception_commands.add_parser(name, help=helptext)
+        sub.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
+        sub.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
+        sub.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
+        sub.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
+        sub.set_defaults(func=func)
+        if name == "train":
+            sub.add_argument("--epochs", type=_positive_int, default=8, help="epochs (default 8)")
+            sub.add_argument("--batch-size", type=_positive_int, default=8, help="frames a step")
+            sub.add_argument("--lr", type=_float, default=2e-3, help="peak learning rate")
+            sub.add_argument("--out", type=Path, help="weights file (default: the shipped one)")
+            sub.add_argument("--resume", action="store_true", help="continue a checkpoint")
+        else:
+            sub.add_argument("--weights", type=Path, help="weights (default: the shipped ones)")
 
     bench = commands.add_parser("bench", help="print throughput figures")
     _add_sim_arguments(bench)

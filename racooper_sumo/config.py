@@ -160,19 +160,31 @@ class ChannelConfig:
 
 @dataclass(frozen=True)
 class FeatureConfig:
-    """Size of one transmitted BEV cell: C channels of Q bits each (Eq. 13).
+    """Size of what a CAV sends for one BEV cell of the fusion map (Eq. 13: C values of Q bits).
 
-    The defaults (a 32x32 fusion map of 256 channels, float32) are V2X-Sim's intermediate
-    fusion map; with them a 3 MHz, 200 ms period carries only part of the map (the paper's regime).
+    Cells are the 2 m cells of the 32 x 32 fusion map that selection works on. A selected cell
+    carries the full-resolution block behind it, as Where2comm sends full-resolution features of
+    the regions its confidence map picks: ``positions_per_cell`` = 8 x 8 positions (a V2X-Sim-size
+    0.25 m backbone grid under a 2 m cell) of ``channels`` = 64 float32 values, so
+    C = 64 x 64 = 4096 values, C Q = 131072 bits a cell. With this size a 3 MHz, 200 ms period
+    carries tens of cells per CAV, a fraction of what the RSU wants (the paper's regime); set
+    ``positions_per_cell = 1`` to send only the coarse 32 x 32 map.
     """
 
     grid_cells_x: int = 32
     grid_cells_y: int = 32
-    channels: int = 256
+    channels: int = 64
+    positions_per_cell: int = 64
     bits_per_value: int = 32
 
     def __post_init__(self) -> None:
-        for name in ("grid_cells_x", "grid_cells_y", "channels", "bits_per_value"):
+        for name in (
+            "grid_cells_x",
+            "grid_cells_y",
+            "channels",
+            "positions_per_cell",
+            "bits_per_value",
+        ):
             value = getattr(self, name)
             _require(
                 isinstance(value, int) and value >= 1,
@@ -180,9 +192,14 @@ class FeatureConfig:
             )
 
     @property
+    def values_per_cell(self) -> int:
+        """C of Eq. (13): values sent for one cell (channels x positions)."""
+        return self.channels * self.positions_per_cell
+
+    @property
     def bits_per_cell(self) -> int:
         """C * Q: bits to send one BEV cell."""
-        return self.channels * self.bits_per_value
+        return self.values_per_cell * self.bits_per_value
 
     @property
     def num_cells(self) -> int:
@@ -253,7 +270,7 @@ class PerceptionConfig:
     z_max_m: float = 4.5
     voxel_xy_m: float = 0.5
     voxel_z_m: float = 0.5
-    rsu_lidar_height_m: float = 5.0
+    rsu_lidar_height_m: float = 2.2
     cav_lidar_mount_m: float = 0.3
     lidar_beams: int = 32
     lidar_upper_fov_deg: float = 10.0

@@ -107,7 +107,7 @@ def simulate_period(
             config.channel.rb_bandwidth_hz,
         )
         capacity = features_per_step(
-            step_rates, substep_s, features.channels, features.bits_per_value, axis=0
+            step_rates, substep_s, features.values_per_cell, features.bits_per_value, axis=0
         )
         sent = np.minimum(np.floor(capacity), remaining)
         remaining = remaining - sent

@@ -1,0 +1,376 @@
+"""The pretrained detector: per-frame tensors, training with random partial delivery, evaluation
+of the bounds, and the weights shipped inside the package.
+
+Training (``racooper-sumo perception train``) teaches the detector to work at every delivery
+level an allocator can produce: for each frame and CAV a budget of cells is drawn (none, all, or
+a fraction skewed towards few cells), the CAV sends its top-gain cells (Eq. 4-6, gains from the
+current model's own confidence maps), and the loss is taken on the fused map (Eq. 9), on the RSU
+alone, and on one CAV alone (its own confidence map drives its selection).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from racooper_sumo.config import FeatureConfig, PerceptionConfig
+from racooper_sumo.perception.bev import voxelize
+from racooper_sumo.perception.loss import DetectionLoss, detection_loss, encode_targets
+from racooper_sumo.perception.metrics import ap_at
+from racooper_sumo.perception.model import BevDetector
+from racooper_sumo.perception.postprocess import detect
+from racooper_sumo.perception.selection import (
+    gain_map,
+    request_map,
+    top_budget_masks,
+)
+
+WEIGHTS_DIR = Path(__file__).resolve().parents[1] / "data"
+DEFAULT_WEIGHTS = WEIGHTS_DIR / "detector.pt"
+"""Weights shipped in the package, trained by ``racooper-sumo perception train``."""
+
+
+class FrameSample(NamedTuple):
+    """One frame ready for the detector: packed occupancy per agent, presence, ground truth."""
+
+    voxels_packed: np.ndarray
+    """np.packbits of uint8 [A, Z, X, Y] occupancy (A = 1 + M agents), flattened."""
+    present: np.ndarray
+    """Shape [A], bool; agent 0 (the RSU) is always present."""
+    gt_boxes: np.ndarray
+    """Shape [N, 5] (x, y, length, width, yaw), RSU frame, centres inside the grid."""
+
+
+def frame_sample(
+    points_rsu: Sequence[np.ndarray],
+    present: np.ndarray,
+    gt_boxes: np.ndarray,
+    perception: PerceptionConfig,
+) -> FrameSample:
+    """Voxelise every agent's points (already in the RSU frame) into one packed sample."""
+    grids = np.stack([voxelize(points, perception) for points in points_rsu])
+    return FrameSample(
+        voxels_packed=np.packbits(grids.reshape(-1)),
+        present=np.asarray(present, dtype=bool),
+        gt_boxes=np.asarray(gt_boxes, dtype=np.float64).reshape(-1, 5),
+    )
+
+
+def unpack_voxels(samples: Sequence[FrameSample], perception: PerceptionConfig) -> torch.Tensor:
+    """Occupancy of a batch of samples as a float tensor [B, A, Z, X, Y]."""
+    agents = len(samples[0].present)
+    shape = (agents, perception.voxels_z, perception.voxels_xy, perception.voxels_xy)
+    count = int(np.prod(shape))
+    grids = [np.unpackbits(s.voxels_packed, count=count).reshape(shape) for s in samples]
+    return torch.from_numpy(np.stack(grids)).float()
+
+
+class EncodedBatch(NamedTuple):
+    """Frozen-backbone output for a batch of frames (computed once per period)."""
+
+    rsu_features: torch.Tensor
+    """F_0. Shape [B, C, X, Y]."""
+    cav_features: torch.Tensor
+    """F_m. Shape [B, M, C, X, Y]."""
+    cav_mask: torch.Tensor
+    """Shape [B, M], bool."""
+
+
+def encode_batch(model: BevDetector, samples: Sequence[FrameSample]) -> EncodedBatch:
+    voxels = unpack_voxels(samples, model.perception)
+    batch, agents = voxels.shape[:2]
+    features = model.encode(voxels.flatten(0, 1)).view(batch, agents, *model_feature_shape(model))
+    present = torch.from_numpy(np.stack([s.present for s in samples]))
+    return EncodedBatch(features[:, 0], features[:, 1:], present[:, 1:])
+
+
+def model_feature_shape(model: BevDetector) -> tuple[int, int, int]:
+    features = model.features
+    return (features.channels, features.grid_cells_x, features.grid_cells_y)
+
+
+def _draw_budgets(rng: np.random.Generator, shape: tuple[int, int], num_cells: int) -> torch.Tensor:
+    """Per (frame, CAV) budget in cells: 20% none, 20% all, else num_cells u^3 (mostly few)."""
+    kind = rng.random(shape)
+    fraction = rng.random(shape) ** 3
+    fraction = np.where(kind < 0.2, 0.0, np.where(kind < 0.4, 1.0, fraction))
+    return torch.from_numpy(np.floor(fraction * num_cells))
+
+
+def training_loss(
+    model: BevDetector,
+    samples: Sequence[FrameSample],
+    rng: np.random.Generator,
+) -> DetectionLoss:
+    """Mean loss over fused-partial, RSU-alone and one-CAV-alone maps of a batch."""
+    encoded = encode_batch(model, samples)
+    batch, cavs = encoded.cav_mask.shape
+    with torch.no_grad():
+        rsu_confidence = model.confidence(encoded.rsu_features)
+        cav_confidence = model.confidence(encoded.cav_features.flatten(0, 1)).view(
+            batch, cavs, *rsu_confidence.shape[-2:]
+        )
+        gain = gain_map(cav_confidence, request_map(rsu_confidence))
+        budgets = _draw_budgets(rng, (batch, cavs), model.features.num_cells)
+        budgets = budgets * encoded.cav_mask
+        sent = top_budget_masks(gain, budgets, torch.zeros_like(gain, dtype=torch.bool))
+    fused = model.fuse(encoded.rsu_features, encoded.cav_features, sent, encoded.cav_mask)
+    present_index = []
+    for sample in samples:
+        cav_ids = np.flatnonzero(sample.present[1:])
+        present_index.append(int(rng.choice(cav_ids)) if len(cav_ids) else -1)
+    alone = torch.stack(
+        [
+            encoded.cav_features[b, k] if k >= 0 else encoded.rsu_features[b]
+            for b, k in enumerate(present_index)
+        ]
+    )
+    maps = torch.cat([fused, encoded.rsu_features, alone])
+    head = model.heads(maps)
+    gt = [s.gt_boxes for s in samples]
+    targets = encode_targets(gt * 3, model.perception, model.features)
+    loss = detection_loss(head, targets, model.perception)
+    return DetectionLoss(*(part.mean() for part in loss))
+
+
+class BoundResult(NamedTuple):
+    setting: str
+    ap50: float
+    ap70: float
+    det_loss: float
+
+
+@torch.no_grad()
+def evaluate_bounds(
+    model: BevDetector, samples: Sequence[FrameSample], batch_size: int = 16
+) -> list[BoundResult]:
+    """AP@0.5/0.7 and mean L_det for the RSU alone, RSU + each single CAV, and all fused."""
+    model.eval()
+    cavs = len(samples[0].present) - 1
+    settings = ["rsu_alone"] + [f"rsu+cav{k + 1}" for k in range(cavs)] + ["all_fused"]
+    detections: dict[str, list[np.ndarray]] = {s: [] for s in settings}
+    losses: dict[str, list[float]] = {s: [] for s in settings}
+    for start in range(0, len(samples), batch_size):
+        chunk = samples[start : start + batch_size]
+        encoded = encode_batch(model, chunk)
+        cells = encoded.cav_features.shape[-2:]
+        batch = len(chunk)
+        targets = encode_targets([s.gt_boxes for s in chunk], model.perception, model.features)
+        for setting in settings:
+            send = torch.zeros(batch, cavs, dtype=torch.bool)
+            if setting == "all_fused":
+                send[:] = True
+            elif setting.startswith("rsu+cav"):
+                send[:, int(setting.removeprefix("rsu+cav")) - 1] = True
+            sent = send[:, :, None, None].expand(batch, cavs, *cells)
+            fused = model.fuse(encoded.rsu_features, encoded.cav_features, sent, encoded.cav_mask)
+            head = model.heads(fused)
+            detections[setting].extend(detect(head, model.perception))
+            losses[setting].extend(detection_loss(head, targets, model.perception).total.tolist())
+    gt = [s.gt_boxes for s in samples]
+    results = []
+    for setting in settings:
+        ap = ap_at(detections[setting], gt)
+        results.append(
+            BoundResult(setting, ap["ap50"], ap["ap70"], float(np.mean(losses[setting])))
+        )
+    return results
+
+
+def _atomic_torch_save(obj: object, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_detector(model: BevDetector, path: Path, summary: dict) -> None:
+    """Weights + the configuration they were trained with, written atomically."""
+    _atomic_torch_save(
+        {
+            "state_dict": model.state_dict(),
+            "perception": asdict(model.perception),
+            "features": asdict(model.features),
+            "summary": summary,
+        },
+        path,
+    )
+
+
+def _weights_error(path: Path, what: str) -> ValueError:
+    return ValueError(f"detector weights {path}: {what}")
+
+
+def load_detector(
+    path: str | Path | None = None,
+    perception: PerceptionConfig | None = None,
+    features: FeatureConfig | None = None,
+) -> BevDetector:
+    """The detector in eval mode; default: the weights shipped in the package.
+
+    When ``perception``/``features`` are given they must match what the weights were trained
+    with in every field that changes the network's shape or input (grid, voxels, channels).
+    """
+    path = Path(path) if path is not None else DEFAULT_WEIGHTS
+    if not path.is_file():
+        raise _weights_error(
+            path, "not found; train them with `racooper-sumo perception train --data DIR`"
+        )
+    try:
+        checkpoint = torch.load(path, map_location="cpu", weights_only=False)
+        trained_perception = PerceptionConfig(**checkpoint["perception"])
+        trained_features = FeatureConfig(**checkpoint["features"])
+    except (KeyError, TypeError, RuntimeError, EOFError) as exc:
+        raise _weights_error(path, f"not a racooper-sumo detector checkpoint ({exc})") from None
+    shape_fields = ("grid_half_extent_m", "z_min_m", "z_max_m", "voxel_xy_m", "voxel_z_m", "fusion")
+    if perception is not None:
+        for name in shape_fields:
+            if getattr(perception, name) != getattr(trained_perception, name):
+                raise _weights_error(
+                    path,
+                    f"trained with perception.{name}={getattr(trained_perception, name)!r}, "
+                    f"configured {getattr(perception, name)!r}; retrain or use the trained value",
+                )
+    if features is not None:
+        for name in ("grid_cells_x", "grid_cells_y", "channels"):
+            if getattr(features, name) != getattr(trained_features, name):
+                raise _weights_error(
+                    path,
+                    f"trained with features.{name}={getattr(trained_features, name)}, "
+                    f"configured {getattr(features, name)}; retrain or use the trained value",
+                )
+    model = BevDetector(perception or trained_perception, trained_features)
+    model.load_state_dict(checkpoint["state_dict"])
+    model.eval()
+    for parameter in model.parameters():
+        parameter.requires_grad_(False)
+    return model
+
+
+def train_detector(
+    model: BevDetector,
+    train: Sequence[FrameSample],
+    val: Sequence[FrameSample],
+    epochs: int,
+    checkpoint_path: Path,
+    batch_size: int = 8,
+    lr: float = 2e-3,
+    seed: int = 0,
+    resume: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict:
+    """Adam with a cosine schedule; a checkpoint after every epoch; ``resume`` continues one."""
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=1e-5)
+    steps_per_epoch = math.ceil(len(train) / batch_size)
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(
+        optimizer, max_lr=lr, total_steps=epochs * steps_per_epoch, pct_start=0.1
+    )
+    start_epoch = 0
+    history: list[dict] = []
+    state_path = checkpoint_path.with_suffix(".train_state.pt")
+    if resume and state_path.is_file():
+        state = torch.load(state_path, map_location="cpu", weights_only=False)
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        scheduler.load_state_dict(state["scheduler"])
+        rng = state["rng"]
+        start_epoch = state["epoch"]
+        history = state["history"]
+        log(f"resumed at epoch {start_epoch}")
+    for epoch in range(start_epoch, epochs):
+        model.train()
+        order = rng.permutation(len(train))
+        sums = np.zeros(4)
+        started = time.perf_counter()
+        for step in range(steps_per_epoch):
+            batch = [train[i] for i in order[step * batch_size : (step + 1) * batch_size]]
+            loss = training_loss(model, batch, rng)
+            optimizer.zero_grad()
+            loss.total.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+            optimizer.step()
+            scheduler.step()
+            sums += [part.item() for part in loss]
+        means = sums / steps_per_epoch
+        val_results = evaluate_bounds(model, val) if val else []
+        record = {
+            "epoch": epoch + 1,
+            "seconds": time.perf_counter() - started,
+            "loss": means[0],
+            "cls": means[1],
+            "loc": means[2],
+            "dir": means[3],
+            **{f"val_{r.setting}_ap50": r.ap50 for r in val_results},
+        }
+        history.append(record)
+        log(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in record.items()}))
+        _atomic_torch_save(
+            {
+                "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "scheduler": scheduler.state_dict(),
+                "rng": rng,
+                "epoch": epoch + 1,
+                "history": history,
+            },
+            state_path,
+        )
+        save_detector(model, checkpoint_path, {"history": history})
+    return {"history": history}
+
+
+class Split(NamedTuple):
+    """Frame indices of a dataset, split by scene so no scene is in two parts."""
+
+    train: list[int]
+    val: list[int]
+    test: list[int]
+
+
+def split_by_scene(dataset, val_frames: int = 15, test_frames: int = 300) -> Split:
+    """Last scenes to test (until ``test_frames``), the scene before them gives the first
+    ``val_frames`` frames to validation (the rest of it unused), the others train (Table II:
+    2578 / 15 / 300 frames)."""
+    scene_ranges = []
+    start = 0
+    for scene in dataset.scenes:
+        scene_ranges.append(list(range(start, start + scene.num_frames)))
+        start += scene.num_frames
+    if len(scene_ranges) < 3:
+        raise ValueError(
+            f"{len(scene_ranges)} scenes: a train/val/test split needs at least 3; record more"
+        )
+    test: list[int] = []
+    while scene_ranges and len(test) < test_frames and len(scene_ranges) > 2:
+        test = scene_ranges.pop() + test
+    val = scene_ranges.pop()[:val_frames]
+    train = [i for frames in scene_ranges for i in frames]
+    return Split(train, val, test)
+
+
+def load_samples(
+    dataset, indices: Sequence[int], perception: PerceptionConfig
+) -> list[FrameSample]:
+    """Frame samples of ``indices`` (voxelised once; packed, about 100 kB a frame)."""
+    samples = []
+    for index in indices:
+        frame = dataset[index]
+        samples.append(frame_sample(frame.points_rsu, frame.present, frame.gt_boxes, perception))
+    return samples
