@@ -12,11 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from racooper_sumo.config import ConfigError, SimConfig, load_config, with_overrides
-from racooper_sumo.scenario import ScenarioError
+from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
 
-BUNDLED_NET = (
-    Path(__file__).resolve().parents[1] / "sumo_scenarios" / "intersection" / "intersection.net.xml"
-)
+DEFAULT_METHODS = "random,max_rate,max_features,rsu_alone,all_features"
 
 
 class UsageError(Exception):
@@ -125,25 +123,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from racooper_sumo.io import write_csv_atomic
-    from racooper_sumo.rl.evaluate import make_allocators, run_channel_episodes, summarize
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
 
     config = _sim_config(args)
     _check_net(args.net)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     make_allocators(methods)
+    detector = load_detector(args.weights, config.perception, config.features)
     with tqdm(
         total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
     ) as bar:
-        episodes = run_channel_episodes(
-            config, args.net, methods, args.episodes, on_episode=lambda _: bar.update()
+        result = run_episodes(
+            config, args.net, methods, args.episodes, detector, on_episode=lambda _: bar.update()
         )
-    summary = summarize(episodes, config.features.num_cells)
+    summary = summarize(result)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_csv_atomic(episodes, args.out / "episodes.csv")
+    write_csv_atomic(result.episodes, args.out / "episodes.csv")
     write_csv_atomic(summary, args.out / "summary.csv")
-    shown = ["method", "episodes", "sum_rate_mbps", "sum_rate_mbps_ci95", "delivered_cells"]
-    shown += [c for c in summary.columns if c.startswith("delivered_cells_cav")]
-    shown += ["delivered_fraction"]
     channel = config.channel
     print(
         f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
@@ -151,7 +148,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
     )
-    print(summary[shown].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    table = summary.copy()
+    for column in ("ap50", "ap70"):
+        table[column] = 100 * table[column]
+    shown = [
+        c
+        for c in (
+            "method",
+            "ap50",
+            "ap70",
+            "sum_rate_mbps",
+            "delivered_cells",
+            "wanted_delivered_fraction",
+            "det_loss",
+        )
+        if c in table
+    ]
+    print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.2f}", na_rep="-"))
     print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
     return 0
 
@@ -270,9 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
     run.add_argument(
         "--methods",
-        default="random,max_rate,max_features",
-        help="comma-separated methods (default: random,max_rate,max_features)",
+        default=DEFAULT_METHODS,
+        help=f"comma-separated methods (default: {DEFAULT_METHODS})",
     )
+    run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
     run.set_defaults(func=_cmd_run)
 

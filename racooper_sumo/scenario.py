@@ -40,6 +40,12 @@ NETCONVERT_OPTIONS = (
 right-hand traffic."""
 
 
+BUNDLED_NET = (
+    Path(__file__).resolve().parents[1] / "sumo_scenarios" / "intersection" / "intersection.net.xml"
+)
+"""The bundled intersection (V2X-Sim-like four-way crossing)."""
+
+
 class ScenarioError(ValueError):
     """A scenario file (net, routes, polygons) is missing or invalid; the message names it."""
 

@@ -11,3 +11,38 @@ SCENARIO_DIR = Path(__file__).resolve().parents[1] / "sumo_scenarios" / "interse
 def bundled_net() -> Path:
     """The bundled four-way intersection net (junction C at the origin)."""
     return SCENARIO_DIR / "intersection.net.xml"
+
+
+@pytest.fixture(scope="session")
+def quick_config():
+    """Default configuration with a 45 s warm-up (vehicles reach the CAVs' 100 m range)."""
+    import dataclasses
+
+    from racooper_sumo.config import SimConfig
+
+    config = SimConfig(seed=5)
+    return dataclasses.replace(config, traffic=dataclasses.replace(config.traffic, warmup_s=45.0))
+
+
+@pytest.fixture(scope="session")
+def tiny_recording(tmp_path_factory, quick_config) -> Path:
+    """A recording of 4 scenes x 3 frames on the bundled net (made once per test session)."""
+    from racooper_sumo.perception.datasets import record
+
+    out = tmp_path_factory.mktemp("recording") / "rec"
+    return record(quick_config, SCENARIO_DIR / "intersection.net.xml", 12, out, 3, 2)
+
+
+@pytest.fixture(scope="session")
+def untrained_detector_path(tmp_path_factory, quick_config) -> Path:
+    """Randomly initialised detector weights (seeded): fast, and enough for plumbing tests."""
+    import torch
+
+    from racooper_sumo.perception.detector import save_detector
+    from racooper_sumo.perception.model import BevDetector
+
+    torch.manual_seed(0)
+    model = BevDetector(quick_config.perception, quick_config.features)
+    path = tmp_path_factory.mktemp("weights") / "detector.pt"
+    save_detector(model, path, {"note": "untrained"})
+    return path

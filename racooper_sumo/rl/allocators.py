@@ -43,6 +43,10 @@ class AllocationContext(NamedTuple):
     """Noise power per RB [W]."""
     rb_bandwidth_hz: float
     """W_B [Hz]."""
+    step_index: int = 0
+    """t - 1: decision steps already taken in this period."""
+    num_steps: int = 1
+    """T: decision steps in the period."""
 
 
 class Allocation(NamedTuple):

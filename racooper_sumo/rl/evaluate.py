@@ -1,207 +1,152 @@
-"""Evaluation loop: live SUMO periods through the V2I channel, every method on the same draws.
+"""Evaluation loop: live SUMO periods, perceived and allocated by every method on the same draws.
 
 Each period (one episode) SUMO advances once; the M CAVs are selected; the channel's
 large-scale state is updated from their positions and its small-scale fading is drawn for all
-T x T_s sub-steps once. Every method then allocates on that same channel realisation (common
-random numbers), so differences between methods are differences of allocation, not of luck.
+T x T_s sub-steps once; the RSU and CAV LiDARs scan the same scene and the frozen backbone
+encodes every agent once. Every method then runs the T decision steps of the period on that same
+channel and the same features (common random numbers), all methods batched as environments of
+one `CollaborativePeriods`, so differences between methods are differences of allocation.
 
-Until the perception stack is wired in, each CAV's remaining value is its count of BEV cells not
-yet sent (every cell wanted); the step loop, its masks and its accounting are the ones the RL
-environment uses.
+The two bounds need no channel: ``rsu_alone`` (nothing delivered) and ``all_features``
+(every CAV cell delivered).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
+import torch
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.mobility import SumoMobility, select_cavs
+from racooper_sumo.perception.detector import EncodedBatch, encode_batch, frame_sample
+from racooper_sumo.perception.loss import detection_loss, encode_targets
+from racooper_sumo.perception.metrics import ap_at
+from racooper_sumo.perception.model import BevDetector
+from racooper_sumo.perception.postprocess import detect
+from racooper_sumo.perception.synthetic import (
+    SceneSensors,
+    frame_points_in_rsu_frame,
+    gt_boxes_rsu_bev,
+)
 from racooper_sumo.phy.channel import V2IChannel
-from racooper_sumo.phy.features import features_per_step
-from racooper_sumo.phy.rates import link_rates_bps
-from racooper_sumo.rl.allocators import BASELINES, Allocation, AllocationContext, Allocator
+from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
+from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
 
+BOUNDS = ("rsu_alone", "all_features")
+"""Reference methods that need no allocation."""
 
-class PeriodChannel(NamedTuple):
-    """One period's channel, drawn once and shared by every method."""
-
-    csi_gain_lin: np.ndarray
-    """Decision-time gains per step. Shape [T, M, K]."""
-    gain_lin: np.ndarray
-    """Gains during each step's sub-steps. Shape [T, T_s, M, K]."""
-    large_scale_gain_db: np.ndarray
-    """alpha_m [dB]. Shape [M]."""
-    link_mask: np.ndarray
-    """Shape [M], bool."""
-
-
-class PeriodResult(NamedTuple):
-    """What one method achieved in one period."""
-
-    rates_bps: np.ndarray
-    """R_m per sub-step of each executed step (Eq. 12). Shape [steps_run, T_s, M]."""
-    delivered_cells: np.ndarray
-    """Cells sent per executed step: floor(B_m(t)) capped by what is left (Eq. 6, 14).
-    Shape [steps_run, M]."""
-    rb_index: np.ndarray
-    """Shape [steps_run, M]."""
-    power_index: np.ndarray
-    """Shape [steps_run, M]."""
-    terminated: bool
-    """True when every CAV had sent everything before the period ended."""
+WANTED_GAIN = 0.1
+"""A cell is wanted from a CAV when its gain G_m^1 (Eq. 5) at the period's start is >= this."""
 
 
 def draw_period_channel(
     channel: V2IChannel, link_mask: np.ndarray, steps: int, substeps: int
 ) -> PeriodChannel:
     """Advance ``channel`` through one period (after ``begin_period``) and keep every gain."""
-    csi = []
-    gains = []
+    csi, gains, fading = [], [], []
     for _ in range(steps):
         csi.append(channel.gain_lin.copy())
+        fading.append(np.abs(channel.fading) ** 2)
         gains.append(channel.advance(substeps))
     return PeriodChannel(
         csi_gain_lin=np.stack(csi),
         gain_lin=np.stack(gains),
         large_scale_gain_db=channel.large_scale_gain_db.copy(),
+        fading_power=np.stack(fading),
         link_mask=np.asarray(link_mask, dtype=bool).copy(),
     )
 
 
-def simulate_period(
-    allocator: Allocator,
-    period: PeriodChannel,
-    config: SimConfig,
-    power_levels_w: np.ndarray,
-    noise_w: float,
-) -> PeriodResult:
-    """Run one method through the T steps of one period on a drawn channel."""
-    substep_s = config.timing.substep_s
-    features = config.features
-    remaining = np.where(period.link_mask, float(features.num_cells), 0.0)
-    rates, delivered, rbs, powers = [], [], [], []
-    terminated = not remaining.any()
-    for step in range(config.timing.steps_per_period):
-        if terminated:
-            break
-        context = AllocationContext(
-            gain_lin=period.csi_gain_lin[step],
-            large_scale_gain_db=period.large_scale_gain_db,
-            remaining_value=remaining.copy(),
-            link_mask=period.link_mask,
-            power_levels_w=power_levels_w,
-            noise_w=noise_w,
-            rb_bandwidth_hz=config.channel.rb_bandwidth_hz,
-        )
-        allocation: Allocation = allocator.allocate(context)
-        step_rates = link_rates_bps(
-            period.gain_lin[step],
-            allocation.rb_index,
-            power_levels_w[allocation.power_index],
-            noise_w,
-            config.channel.rb_bandwidth_hz,
-        )
-        capacity = features_per_step(
-            step_rates, substep_s, features.values_per_cell, features.bits_per_value, axis=0
-        )
-        sent = np.minimum(np.floor(capacity), remaining)
-        remaining = remaining - sent
-        rates.append(step_rates)
-        delivered.append(sent)
-        rbs.append(allocation.rb_index)
-        powers.append(allocation.power_index)
-        terminated = not remaining.any()
-    num_links = period.link_mask.shape[0]
-    if not rates:
-        empty = np.zeros((0, num_links))
-        return PeriodResult(
-            np.zeros((0, config.timing.substeps_per_step, num_links)),
-            empty,
-            empty.astype(np.int64),
-            empty.astype(np.int64),
-            True,
-        )
-    return PeriodResult(
-        rates_bps=np.stack(rates),
-        delivered_cells=np.stack(delivered),
-        rb_index=np.stack(rbs),
-        power_index=np.stack(powers),
-        terminated=terminated,
-    )
-
-
-def _episode_row(
-    method: str,
-    episode: int,
-    time_s: float,
-    num_vehicles: int,
-    period: PeriodChannel,
-    result: PeriodResult,
-) -> dict:
-    num_links = period.link_mask.shape[0]
-    rates_mbps = result.rates_bps / 1e6
-    sum_rate_mbps = float(rates_mbps.sum(axis=-1).mean()) if rates_mbps.size else 0.0
-    per_cav_cells = (
-        result.delivered_cells.sum(axis=0) if result.delivered_cells.size else (np.zeros(num_links))
-    )
-    per_cav_rate = rates_mbps.mean(axis=(0, 1)) if rates_mbps.size else np.zeros(num_links)
-    row = {
-        "method": method,
-        "episode": episode,
-        "sim_time_s": time_s,
-        "num_vehicles": num_vehicles,
-        "num_cavs": int(period.link_mask.sum()),
-        "steps_run": int(result.rates_bps.shape[0]),
-        "terminated": result.terminated,
-        "sum_rate_mbps": sum_rate_mbps,
-        "delivered_cells": float(per_cav_cells.sum()),
-    }
-    for m in range(num_links):
-        row[f"rate_mbps_cav{m}"] = float(per_cav_rate[m])
-    for m in range(num_links):
-        row[f"delivered_cells_cav{m}"] = float(per_cav_cells[m])
-    return row
-
-
-def make_allocators(methods: Sequence[str]) -> dict[str, Allocator]:
-    """Baseline allocators by name; unknown names are refused with the known ones."""
-    unknown = [m for m in methods if m not in BASELINES]
+def make_allocators(
+    methods: Sequence[str], extra: Mapping[str, Callable[[], Allocator]] | None = None
+) -> dict[str, Allocator | None]:
+    """Allocators by name (``None`` for a bound); unknown names are refused with the known ones."""
+    factories: dict[str, Callable[[], Allocator]] = dict(BASELINES)
+    factories.update(extra or {})
+    known = list(factories) + list(BOUNDS)
+    unknown = [m for m in methods if m not in known]
     if unknown:
-        raise ValueError(f"unknown method(s) {', '.join(unknown)}; known: {', '.join(BASELINES)}")
-    return {name: BASELINES[name]() for name in methods}
+        raise ValueError(f"unknown method(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    if not methods:
+        raise ValueError(f"no method given; known: {', '.join(known)}")
+    return {name: (None if name in BOUNDS else factories[name]()) for name in methods}
 
 
-def run_channel_episodes(
+class RunResult(NamedTuple):
+    episodes: pd.DataFrame
+    """One row per method and episode."""
+    detections: dict[str, list[np.ndarray]]
+    """Final detections per method, one array [N, 6] per episode."""
+    ground_truth: list[np.ndarray]
+    """Ground-truth BEV boxes [N, 5] per episode."""
+
+
+def _repeat(encoded: EncodedBatch, times: int) -> EncodedBatch:
+    return EncodedBatch(*(t.expand(times, *t.shape[1:]).clone() for t in encoded))
+
+
+@torch.no_grad()
+def _bound_rows(
+    detector: BevDetector, config: SimConfig, encoded: EncodedBatch, gt: np.ndarray
+) -> dict[str, tuple[np.ndarray, float]]:
+    cells = encoded.cav_features.shape[-2:]
+    cavs = encoded.cav_mask.shape[1]
+    targets = encode_targets([gt], config.perception, config.features)
+    out = {}
+    for name, send in (("rsu_alone", False), ("all_features", True)):
+        sent = torch.full((1, cavs, *cells), send, dtype=torch.bool)
+        fused = detector.fuse(encoded.rsu_features, encoded.cav_features, sent, encoded.cav_mask)
+        head = detector.heads(fused)
+        loss = float(detection_loss(head, targets, config.perception).total[0])
+        out[name] = (detect(head, config.perception)[0], loss)
+    return out
+
+
+def run_episodes(
     config: SimConfig,
     net_path: str | Path,
     methods: Sequence[str],
     episodes: int,
+    detector: BevDetector,
+    extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
     on_episode: Callable[[int], None] | None = None,
-) -> pd.DataFrame:
-    """Run ``episodes`` live SUMO periods through every method; one row per method and episode.
+) -> RunResult:
+    """Run ``episodes`` live SUMO periods through every method.
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
-    stream, and one stream per method and episode, so the same seed gives the same table.
+    stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
+    same table.
     """
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
-    allocators = make_allocators(methods)
+    allocators = make_allocators(methods, extra_allocators)
+    allocating = [name for name, alloc in allocators.items() if alloc is not None]
     root = np.random.SeedSequence(config.seed)
-    sumo_seq, channel_seq, method_seq = root.spawn(3)
+    sumo_seq, channel_seq, method_seq, lidar_seq = root.spawn(4)
     sumo_seed = int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
     channel = V2IChannel(
         config.channel, config.timing.substep_s, np.random.default_rng(channel_seq)
     )
-    power_levels_w = channel.power_levels_w
-    noise_w = channel.noise_w
+    lidar_rng = np.random.default_rng(lidar_seq)
     num_links = config.channel.num_links
-    rows = []
+    periods = (
+        CollaborativePeriods(
+            config, detector, len(allocating), channel.power_levels_w, channel.noise_w
+        )
+        if allocating
+        else None
+    )
+    half = config.perception.grid_half_extent_m
+    rows: list[dict] = []
+    detections: dict[str, list[np.ndarray]] = {name: [] for name in allocators}
+    ground_truth: list[np.ndarray] = []
     with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=sumo_seed) as mob:
+        sensors = SceneSensors(mob.scenario, config.perception)
         for episode in range(episodes):
             snapshot = mob.step_period()
             selection = select_cavs(snapshot, mob.rsu_xy_m, num_links, config.traffic.cav_range_m)
@@ -226,28 +171,128 @@ def run_channel_episodes(
                 config.timing.steps_per_period,
                 config.timing.substeps_per_step,
             )
-            episode_seqs = method_seq.spawn(len(allocators))
-            for (name, allocator), seq in zip(allocators.items(), episode_seqs, strict=True):
-                allocator.reset(np.random.default_rng(seq))
-                result = simulate_period(allocator, period, config, power_levels_w, noise_w)
-                rows.append(
-                    _episode_row(name, episode, snapshot.time_s, len(snapshot.ids), period, result)
+            frame = sensors.perceive(snapshot, selection, lidar_rng)
+            gt = gt_boxes_rsu_bev(frame, half)
+            ground_truth.append(gt)
+            sample = frame_sample(
+                frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
+            )
+            with torch.no_grad():
+                encoded = encode_batch(detector, [sample])
+            base = {
+                "episode": episode,
+                "sim_time_s": snapshot.time_s,
+                "num_vehicles": snapshot.num_vehicles,
+                "num_cavs": int(selection.mask.sum()),
+                "num_gt": len(gt),
+            }
+            for name, (dets, loss) in _bound_rows(detector, config, encoded, gt).items():
+                if name in allocators:
+                    detections[name].append(dets)
+                    rows.append({"method": name, **base, "det_loss": loss})
+            if periods is not None:
+                rows.extend(
+                    _allocate_period(
+                        periods,
+                        allocators,
+                        allocating,
+                        period,
+                        encoded,
+                        gt,
+                        method_seq,
+                        base,
+                        detections,
+                    )
                 )
             if on_episode is not None:
                 on_episode(episode)
+    return RunResult(pd.DataFrame(rows), detections, ground_truth)
+
+
+def _allocate_period(
+    periods: CollaborativePeriods,
+    allocators: Mapping[str, Allocator | None],
+    allocating: Sequence[str],
+    period: PeriodChannel,
+    encoded: EncodedBatch,
+    gt: np.ndarray,
+    method_seq: np.random.SeedSequence,
+    base: dict,
+    detections: dict[str, list[np.ndarray]],
+) -> list[dict]:
+    """Every allocating method through the T steps of one period, batched."""
+    num = len(allocating)
+    periods.start(range(num), [period] * num, _repeat(encoded, num), [gt] * num)
+    for name, seq in zip(allocating, method_seq.spawn(num), strict=True):
+        allocators[name].reset(np.random.default_rng(seq))
+    num_links = period.link_mask.shape[0]
+    done = np.zeros(num, dtype=bool)
+    steps_run = np.zeros(num, dtype=np.int64)
+    rate_sum = np.zeros(num)
+    rate_cav = np.zeros((num, num_links))
+    cells = np.zeros((num, num_links))
+    for _ in range(periods.steps):
+        contexts = periods.contexts()
+        rb = np.empty((num, num_links), dtype=np.int64)
+        power = np.zeros((num, num_links), dtype=np.int64)
+        for env, name in enumerate(allocating):
+            allocation = allocators[name].allocate(contexts[env])
+            rb[env], power[env] = allocation.rb_index, allocation.power_index
+        rb[done] = NO_RB  # a finished period sends nothing more
+        result = periods.step(rb, power)
+        live = ~done
+        steps_run += live
+        rate_sum += np.where(live, result.rate_term, 0.0)
+        rate_cav += np.where(live[:, None], result.rates_bps.mean(axis=1) / 1e6, 0.0)
+        cells += result.cells_sent
+        done |= result.terminated
+        if done.all():
+            break
+    wanted, delivered = periods.wanted_delivered(WANTED_GAIN)
+    final = periods.detections()
+    rows = []
+    for env, name in enumerate(allocating):
+        detections[name].append(final[env])
+        run = max(int(steps_run[env]), 1)
+        row = {
+            "method": name,
+            **base,
+            "det_loss": float(periods.det_loss[env]),
+            "steps_run": int(steps_run[env]),
+            "terminated": bool(done[env]),
+            "sum_rate_mbps": float(rate_sum[env] / run),
+            "delivered_cells": float(cells[env].sum()),
+            "wanted_cells": int(wanted[env]),
+            "wanted_delivered": int(delivered[env]),
+        }
+        for m in range(num_links):
+            row[f"rate_mbps_cav{m}"] = float(rate_cav[env, m] / run)
+        for m in range(num_links):
+            row[f"delivered_cells_cav{m}"] = float(cells[env, m])
+        rows.append(row)
+    return rows
+
+
+def summarize(result: RunResult) -> pd.DataFrame:
+    """One row per method: AP@0.5/0.7 over all episodes' frames, and means over episodes."""
+    episodes = result.episodes
+    rows = []
+    for method, group in episodes.groupby("method", sort=False):
+        ap = ap_at(result.detections[method], result.ground_truth)
+        row = {"method": method, "episodes": len(group), "ap50": ap["ap50"], "ap70": ap["ap70"]}
+        row["det_loss"] = group["det_loss"].mean()
+        if "sum_rate_mbps" in group and group["sum_rate_mbps"].notna().any():
+            rate = group["sum_rate_mbps"]
+            row["sum_rate_mbps"] = rate.mean()
+            row["sum_rate_mbps_ci95"] = (
+                1.96 * rate.std(ddof=1) / np.sqrt(len(rate)) if len(rate) > 1 else 0.0
+            )
+            row["delivered_cells"] = group["delivered_cells"].mean()
+            for column in sorted(c for c in group.columns if c.startswith("delivered_cells_cav")):
+                row[column] = group[column].mean()
+            wanted = group["wanted_cells"].sum()
+            row["wanted_delivered_fraction"] = (
+                group["wanted_delivered"].sum() / wanted if wanted else 0.0
+            )
+        rows.append(row)
     return pd.DataFrame(rows)
-
-
-def summarize(episodes: pd.DataFrame, num_cells: int) -> pd.DataFrame:
-    """One row per method: means over episodes, with a 95% normal interval on the sum rate."""
-    numeric = [c for c in episodes.columns if c.startswith(("sum_rate", "rate_mbps", "delivered"))]
-    grouped = episodes.groupby("method", sort=False)
-    summary = grouped[numeric].mean()
-    count = grouped.size()
-    std = grouped["sum_rate_mbps"].std(ddof=1).fillna(0.0)
-    summary.insert(0, "episodes", count)
-    summary.insert(2, "sum_rate_mbps_ci95", 1.96 * std / np.sqrt(count))
-    cavs = grouped["num_cavs"].mean()
-    wanted = (cavs * num_cells).where(cavs > 0)
-    summary["delivered_fraction"] = (summary["delivered_cells"] / wanted).fillna(0.0)
-    return summary.reset_index()

@@ -1,0 +1,417 @@
+"""The RACooper environment: one perception period is one episode of T allocation decisions.
+
+Observation: s_eta (Eq. 20), normalised, float32 [3M + MK + 1], layout (`rl.period.observation`):
+``[alpha_m (M), 10 log10 |h_m^k|^2 / 10 (M*K, link-major), v_m^t / VALUE_SCALE (M), link mask
+(M), t / T (1)]``, alpha_m as (alpha_dB + 75) / 15. The power level's s_p is s_eta plus the
+one-hot of the chosen RBs, built by the agent.
+
+Action: MultiDiscrete([K] * M + [P] * M): the RB of each link, then the power level of each link
+(index into ``channel.power_levels_dbm``), so flat agents work on the same space. A padded link's
+action is ignored (it stays silent).
+
+Reward (Eq. 21): lambda_rate sum_m R_m(t) [Mbit/s] + lambda_det (L_det before - L_det after),
+with both terms, unweighted, in ``info["reward_terms"]`` as ``rate`` and ``det_loss_drop``.
+``terminated``: no CAV has anything left to send; ``truncated``: T steps done.
+
+Frame source: ``"live"`` runs SUMO (libsumo, one simulation per process) and the synthetic
+LiDARs, one SUMO period per episode; or a path to a recording / V2X-Sim copy, whose frames are
+played in order (frame i of a scene is SUMO period i), the backbone's features cached per frame
+(it is frozen, Algorithm 1 line 3). CAV speeds of a recording come from the displacement of each
+agent's pose between consecutive frames of a scene (0 on a scene's first frame or when the slot
+changed vehicle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from racooper_sumo.config import SimConfig
+from racooper_sumo.perception.detector import (
+    EncodedBatch,
+    encode_batch,
+    frame_sample,
+    load_detector,
+)
+from racooper_sumo.phy.channel import V2IChannel
+from racooper_sumo.rl.allocators import NO_RB
+from racooper_sumo.rl.evaluate import draw_period_channel
+from racooper_sumo.rl.period import CollaborativePeriods, observation
+from racooper_sumo.scenario import BUNDLED_NET
+
+VALUE_SCALE = 50.0
+"""v_m^t is divided by this in the observation (a typical CAV's initial value is of this order)."""
+
+ENV_ID = "racooper_sumo/RACooper-v0"
+
+OBS_BOUND = 50.0
+"""Observations are clipped to [-OBS_BOUND, OBS_BOUND] (far beyond the normalised ranges)."""
+
+
+class _PeriodFrame:
+    """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth."""
+
+    __slots__ = ("ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m")
+
+    def __init__(self, ids, x_m, y_m, speed_mps, mask, encoded, gt_boxes, rsu_xy_m) -> None:
+        self.ids, self.x_m, self.y_m, self.speed_mps = ids, x_m, y_m, speed_mps
+        self.mask, self.encoded, self.gt_boxes, self.rsu_xy_m = mask, encoded, gt_boxes, rsu_xy_m
+
+
+class LiveFrames:
+    """Frames from a live SUMO run perceived by the synthetic LiDARs (one SUMO per process)."""
+
+    def __init__(self, config: SimConfig, net_path: Path, detector, seed_seq) -> None:
+        from racooper_sumo.mobility import SumoMobility
+        from racooper_sumo.perception.synthetic import SceneSensors
+
+        sumo_seq, lidar_seq = seed_seq.spawn(2)
+        self.config = config
+        self.detector = detector
+        self.mobility = SumoMobility(
+            net_path,
+            config.traffic,
+            config.timing.period_s,
+            seed=int(sumo_seq.generate_state(1)[0] % (2**31 - 1)),
+        )
+        self.mobility.start()
+        self.sensors = SceneSensors(self.mobility.scenario, config.perception)
+        self.rng = np.random.default_rng(lidar_seq)
+
+    def next(self) -> _PeriodFrame:
+        from racooper_sumo.mobility import select_cavs
+        from racooper_sumo.perception.synthetic import frame_points_in_rsu_frame, gt_boxes_rsu_bev
+
+        config = self.config
+        snapshot = self.mobility.step_period()
+        selection = select_cavs(
+            snapshot, self.mobility.rsu_xy_m, config.channel.num_links, config.traffic.cav_range_m
+        )
+        index = np.where(selection.mask, selection.indices, 0)
+
+        def pick(values: np.ndarray) -> np.ndarray:
+            if len(values) == 0:
+                return np.zeros(len(selection.mask))
+            return np.where(selection.mask, values[index], 0.0)
+
+        frame = self.sensors.perceive(snapshot, selection, self.rng)
+        gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
+        sample = frame_sample(
+            frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
+        )
+        with torch.no_grad():
+            encoded = encode_batch(self.detector, [sample])
+        return _PeriodFrame(
+            list(selection.ids),
+            pick(snapshot.x_m),
+            pick(snapshot.y_m),
+            pick(snapshot.speed_mps),
+            selection.mask.copy(),
+            encoded,
+            gt,
+            self.mobility.rsu_xy_m,
+        )
+
+    def close(self) -> None:
+        self.mobility.close()
+
+
+class RecordedFrames:
+    """Frames of a recording / V2X-Sim copy over ``indices``; encodings cached (float16)."""
+
+    def __init__(
+        self, config: SimConfig, root: Path, detector, indices: Sequence[int] | None
+    ) -> None:
+        from racooper_sumo.perception.datasets import V2XSimDataset
+
+        self.config = config
+        self.detector = detector
+        self.dataset = V2XSimDataset(root, grid_half_extent_m=config.perception.grid_half_extent_m)
+        self.indices = list(indices) if indices is not None else list(range(len(self.dataset)))
+        if not self.indices:
+            raise ValueError(f"frame source {root}: no frames to play")
+        self.cache: dict[int, _PeriodFrame] = {}
+
+    def get(self, position: int) -> _PeriodFrame:
+        index = self.indices[position % len(self.indices)]
+        if index not in self.cache:
+            self.cache[index] = self._load(index)
+        frame = self.cache[index]
+        encoded = EncodedBatch(
+            frame.encoded.rsu_features.float(),
+            frame.encoded.cav_features.float(),
+            frame.encoded.cav_mask,
+        )
+        return _PeriodFrame(
+            frame.ids,
+            frame.x_m,
+            frame.y_m,
+            frame.speed_mps,
+            frame.mask,
+            encoded,
+            frame.gt_boxes,
+            frame.rsu_xy_m,
+        )
+
+    def _load(self, index: int) -> _PeriodFrame:
+        config = self.config
+        frame = self.dataset[index]
+        cavs = config.channel.num_links
+        present = np.zeros(cavs, dtype=bool)
+        present[: min(cavs, len(frame.present) - 1)] = frame.present[1 : cavs + 1]
+        poses = np.full((cavs + 1, 4), np.nan)
+        poses[: len(frame.sensor_poses)] = frame.sensor_poses[: cavs + 1]
+        speed = np.zeros(cavs)
+        if frame.frame_index > 0:
+            before = self.dataset.frame_for_period(frame.scene, frame.frame_index - 1)
+            moved = np.hypot(*(poses[1:, :2] - before.sensor_poses[1 : cavs + 1, :2]).T)
+            plausible = np.isfinite(moved) & (
+                moved <= 2 * config.traffic.max_speed_mps * config.timing.period_s + 0.5
+            )
+            speed = np.where(plausible, moved / config.timing.period_s, 0.0)
+        sample = frame_sample(frame.points_rsu, frame.present, frame.gt_boxes, config.perception)
+        with torch.no_grad():
+            encoded = encode_batch(self.detector, [sample])
+        rsu_xy = (float(poses[0, 0]), float(poses[0, 1]))
+        ids = [f"{frame.scene}/agent{k + 1}" if present[k] else "" for k in range(cavs)]
+        return _PeriodFrame(
+            ids,
+            np.where(present, np.nan_to_num(poses[1:, 0]), 0.0),
+            np.where(present, np.nan_to_num(poses[1:, 1]), 0.0),
+            np.where(present, speed, 0.0),
+            present,
+            EncodedBatch(
+                encoded.rsu_features.half(),
+                encoded.cav_features[:, :cavs].half(),
+                encoded.cav_mask[:, :cavs],
+            ),
+            frame.gt_boxes,
+            rsu_xy,
+        )
+
+    def close(self) -> None:
+        self.cache.clear()
+
+
+class _Cursor:
+    """One environment's place in a shared `RecordedFrames`."""
+
+    def __init__(self, frames: RecordedFrames, start: int) -> None:
+        self.frames, self.position = frames, start
+
+    def next(self) -> _PeriodFrame:
+        frame = self.frames.get(self.position)
+        self.position += 1
+        return frame
+
+    def close(self) -> None:
+        self.frames.cache.clear()
+
+
+def _is_live(source: str | Path) -> bool:
+    return str(source) == "live" or Path(source).suffix == ".xml"
+
+
+class BatchedRACooperEnv:
+    """N environments stepped together in one process, one fusion/head forward per step.
+
+    Vector-env API with same-step autoreset (gymnasium's AutoresetMode.SAME_STEP): when an
+    episode ends in `step`, the returned observation is already the next episode's first one
+    and ``infos["final_obs"][i]`` holds the last one. Environment i plays its own frames: with
+    a recording, frames ``indices[i * len / N:]`` onwards in order; live, its own SUMO stream is
+    not possible (libsumo: one simulation per process), so live frames are dealt round-robin.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        config: SimConfig | None = None,
+        source: str | Path = "live",
+        detector_path: str | Path | None = None,
+        indices: Sequence[int] | None = None,
+        seed: int | None = None,
+        detector=None,
+    ) -> None:
+        self.config = config or SimConfig()
+        config = self.config
+        self.num_envs = num_envs
+        self.detector = detector or load_detector(detector_path, config.perception, config.features)
+        m, k = config.channel.num_links, config.channel.num_rbs
+        p = len(config.channel.power_levels_dbm)
+        self.single_observation_space = spaces.Box(
+            -OBS_BOUND, OBS_BOUND, (3 * m + m * k + 1,), np.float32
+        )
+        self.single_action_space = spaces.MultiDiscrete([k] * m + [p] * m)
+        self.num_links = m
+        self.source, self.indices = source, indices
+        self.sources: list = []
+        self.reseed(config.seed if seed is None else seed)
+        self.periods = CollaborativePeriods(
+            config,
+            self.detector,
+            num_envs,
+            self.channels[0].power_levels_w,
+            self.channels[0].noise_w,
+        )
+        self.episode_return = np.zeros(num_envs)
+        self.episode_length = np.zeros(num_envs, dtype=np.int64)
+
+    def reseed(self, seed: int) -> None:
+        """Restart every random stream and frame sequence from ``seed`` (one SeedSequence)."""
+        config = self.config
+        frame_seq, channel_seq = np.random.SeedSequence(seed).spawn(2)
+        self.close()
+        if _is_live(self.source):
+            net = BUNDLED_NET if str(self.source) == "live" else Path(self.source)
+            shared = LiveFrames(config, net, self.detector, frame_seq)
+            self.sources = [shared] * self.num_envs
+        else:
+            frames = RecordedFrames(config, Path(self.source), self.detector, self.indices)
+            total = len(frames.indices)
+            self.sources = [
+                _Cursor(frames, (i * total) // self.num_envs) for i in range(self.num_envs)
+            ]
+        self.channels = [
+            V2IChannel(config.channel, config.timing.substep_s, np.random.default_rng(seq))
+            for seq in channel_seq.spawn(self.num_envs)
+        ]
+
+    def _start(self, env_ids: Sequence[int]) -> None:
+        config = self.config
+        channels, encoded, gts = [], [], []
+        for env in env_ids:
+            frame = self.sources[env].next()
+            channel = self.channels[env]
+            channel.begin_period(
+                frame.ids, frame.x_m, frame.y_m, frame.speed_mps, frame.rsu_xy_m, frame.mask
+            )
+            channels.append(
+                draw_period_channel(
+                    channel,
+                    frame.mask,
+                    config.timing.steps_per_period,
+                    config.timing.substeps_per_step,
+                )
+            )
+            encoded.append(frame.encoded)
+            gts.append(frame.gt_boxes)
+        batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*encoded, strict=True)))
+        self.periods.start(env_ids, channels, batch, gts)
+        self.episode_return[list(env_ids)] = 0.0
+        self.episode_length[list(env_ids)] = 0
+
+    def observations(self) -> np.ndarray:
+        obs = np.stack([observation(c, VALUE_SCALE) for c in self.periods.contexts()])
+        return np.clip(obs, -OBS_BOUND, OBS_BOUND)
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a period in every env; ``seed`` restarts all streams (see `reseed`)."""
+        del options
+        if seed is not None:
+            self.reseed(seed)
+        self._start(range(self.num_envs))
+        return self.observations(), {}
+
+    def step(self, actions: np.ndarray):
+        actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs, -1)
+        m = self.num_links
+        rb, power = actions[:, :m].copy(), actions[:, m:]
+        rb[~self.periods.cav_mask.numpy()] = NO_RB
+        result = self.periods.step(rb, power)
+        self.episode_return += result.reward
+        self.episode_length += 1
+        obs = self.observations()
+        done = result.terminated | result.truncated
+        infos: dict[str, Any] = {
+            "reward_terms": {"rate": result.rate_term, "det_loss_drop": result.det_loss_drop},
+            "det_loss": result.det_loss,
+            "cells_sent": result.cells_sent,
+        }
+        if done.any():
+            ended = np.flatnonzero(done)
+            infos["final_obs"] = obs.copy()
+            infos["episode_return"] = np.where(done, self.episode_return, np.nan)
+            infos["episode_length"] = np.where(done, self.episode_length, 0)
+            self._start(list(ended))
+            obs[ended] = self.observations()[ended]
+        return obs, result.reward.astype(np.float64), result.terminated, result.truncated, infos
+
+    def close(self) -> None:
+        for source in {id(s): s for s in self.sources}.values():
+            source.close()
+        self.sources = []
+
+
+class RACooperEnv(gym.Env):
+    """Single gymnasium environment (one period per episode) over `BatchedRACooperEnv`."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        config: SimConfig | None = None,
+        source: str | Path = "live",
+        detector_path: str | Path | None = None,
+        indices: Sequence[int] | None = None,
+        seed: int | None = None,
+    ) -> None:
+        super().__init__()
+        self._batched = BatchedRACooperEnv(
+            1,
+            config=config,
+            source=source,
+            detector_path=detector_path,
+            indices=indices,
+            seed=seed,
+        )
+        self.observation_space = self._batched.single_observation_space
+        self.action_space = self._batched.single_action_space
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._batched.reseed(seed)
+        self._batched._start([0])
+        return self._batched.observations()[0], {}
+
+    def step(self, action):
+        batched = self._batched
+        actions = np.asarray(action, dtype=np.int64).reshape(1, -1)
+        m = batched.num_links
+        rb, power = actions[:, :m].copy(), actions[:, m:]
+        rb[~batched.periods.cav_mask.numpy()] = NO_RB
+        result = batched.periods.step(rb, power)
+        info = {
+            "reward_terms": {
+                "rate": float(result.rate_term[0]),
+                "det_loss_drop": float(result.det_loss_drop[0]),
+            },
+            "det_loss": float(result.det_loss[0]),
+            "cells_sent": result.cells_sent[0],
+        }
+        obs = batched.observations()[0]
+        return (
+            obs,
+            float(result.reward[0]),
+            bool(result.terminated[0]),
+            bool(result.truncated[0]),
+            info,
+        )
+
+    def close(self) -> None:
+        self._batched.close()
+
+
+def register() -> None:
+    """Register ``racooper_sumo/RACooper-v0`` with gymnasium (idempotent)."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point="racooper_sumo.rl.env:RACooperEnv")
+
+
+register()

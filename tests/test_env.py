@@ -1,0 +1,114 @@
+"""RL environment: API, reward terms, delivery invariants, determinism, batched autoreset."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from racooper_sumo.rl.env import ENV_ID, BatchedRACooperEnv, RACooperEnv
+
+
+@pytest.fixture
+def env(quick_config, tiny_recording, untrained_detector_path):
+    environment = RACooperEnv(
+        quick_config, source=tiny_recording, detector_path=untrained_detector_path
+    )
+    yield environment
+    environment.close()
+
+
+def test_passes_gymnasium_check_env(env):
+    check_env(env, skip_render_check=True)
+
+
+def test_registered_id_builds_the_env(quick_config, tiny_recording, untrained_detector_path):
+    made = gym.make(
+        ENV_ID, config=quick_config, source=tiny_recording, detector_path=untrained_detector_path
+    )
+    assert made.action_space == gym.spaces.MultiDiscrete([2] * 4 + [3] * 4)
+    made.close()
+
+
+def test_spaces_follow_the_documented_layout(env, quick_config):
+    m, k = quick_config.channel.num_links, quick_config.channel.num_rbs
+    assert env.observation_space.shape == (3 * m + m * k + 1,)
+    obs, _ = env.reset(seed=1)
+    assert obs[-1] == 0.0  # t / T at the first step
+    mask = obs[m + m * k + m : m + m * k + 2 * m]
+    assert set(np.unique(mask)) <= {0.0, 1.0}
+
+
+def test_episode_truncates_after_t_steps_and_reward_terms_add_up(env, quick_config):
+    env.reset(seed=2)
+    reward_cfg = quick_config.reward
+    steps, cells_seen = 0, []
+    while True:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        terms = info["reward_terms"]
+        assert reward == pytest.approx(
+            reward_cfg.lambda_rate * terms["rate"] + reward_cfg.lambda_det * terms["det_loss_drop"]
+        )
+        cells_seen.append(info["cells_sent"])
+        if terminated or truncated:
+            break
+    assert truncated and not terminated
+    assert steps == quick_config.timing.steps_per_period
+    assert obs[-1] == pytest.approx(1.0)
+
+
+def test_no_cell_twice_and_budget_respected_through_an_episode(env, quick_config):
+    env.reset(seed=3)
+    periods = env._batched.periods
+    previous = periods.selection.sent.clone()
+    for _ in range(quick_config.timing.steps_per_period):
+        _, _, terminated, truncated, info = env.step(np.array([0, 1, 0, 0, 0, 0, 2, 2]))
+        sent = periods.selection.sent
+        assert not (previous & ~sent).any()  # sent cells stay sent
+        new = (sent & ~previous).flatten(2).sum(-1)[0].numpy()
+        np.testing.assert_array_equal(new, info["cells_sent"])
+        previous = sent.clone()
+        if terminated or truncated:
+            break
+    assert previous.sum() > 0
+
+
+def test_silent_allocation_sends_nothing_and_keeps_the_loss(env):
+    env.reset(seed=4)
+    silent = np.array([0, 0, 0, 0, 2, 2, 2, 2])  # every link at -100 dBm
+    _, _, _, _, info = env.step(silent)
+    assert info["cells_sent"].sum() == 0
+    assert info["reward_terms"]["det_loss_drop"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_same_seed_gives_identical_episodes(env):
+    def play(seed):
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        trace = [obs]
+        for _ in range(10):
+            obs, reward, *_ = env.step(rng.integers(0, [2] * 4 + [3] * 4))
+            trace.append(np.append(obs, reward))
+        return np.concatenate(trace)
+
+    np.testing.assert_array_equal(play(7), play(7))
+    assert not np.array_equal(play(7), play(8))
+
+
+def test_batched_env_autoresets_in_the_same_step(
+    quick_config, tiny_recording, untrained_detector_path
+):
+    batched = BatchedRACooperEnv(
+        3, quick_config, source=tiny_recording, detector_path=untrained_detector_path
+    )
+    obs, _ = batched.reset(seed=0)
+    assert obs.shape == (3, batched.single_observation_space.shape[0])
+    rng = np.random.default_rng(1)
+    for step in range(quick_config.timing.steps_per_period):
+        actions = rng.integers(0, [2] * 4 + [3] * 4, size=(3, 8))
+        obs, rewards, terminated, truncated, infos = batched.step(actions)
+    assert truncated.all() and step == quick_config.timing.steps_per_period - 1
+    assert np.allclose(infos["final_obs"][:, -1], 1.0)  # the last obs of the ended episodes
+    assert np.allclose(obs[:, -1], 0.0)  # already the next episodes' first obs
+    assert np.isfinite(infos["episode_return"]).all()
+    batched.close()
