@@ -106,3 +106,94 @@ def run_benchmarks(config: SimConfig, net_path: Path, seconds: float = 2.0) -> N
         f"({config.traffic.density_veh_per_h:g} veh/h/approach, mean {vehicles:.1f} vehicles, "
         f"period {config.timing.period_ms} ms)"
     )
+
+
+def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> dict[str, float]:
+    """Seconds per period of LiDAR (RSU + CAVs) and of feature extraction, and seconds per step
+    of fusion + heads for 1 and 16 environments batched."""
+    import torch
+
+    from racooper_sumo.mobility import SumoMobility, select_cavs
+    from racooper_sumo.perception.detector import encode_batch, frame_sample, load_detector
+    from racooper_sumo.perception.selection import max_fusion
+    from racooper_sumo.perception.synthetic import (
+        SceneSensors,
+        frame_points_in_rsu_frame,
+        gt_boxes_rsu_bev,
+    )
+
+    detector = load_detector(None, config.perception, config.features)
+    rng = np.random.default_rng(0)
+    lidar_s, encode_s = [], []
+    with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=config.seed) as mob:
+        sensors = SceneSensors(mob.scenario, config.perception)
+        for _ in range(periods):
+            snapshot = mob.step_period()
+            selection = select_cavs(
+                snapshot, mob.rsu_xy_m, config.channel.num_links, config.traffic.cav_range_m
+            )
+            start = time.perf_counter()
+            frame = sensors.perceive(snapshot, selection, rng)
+            lidar_s.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
+            sample = frame_sample(
+                frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
+            )
+            with torch.no_grad():
+                encoded = encode_batch(detector, [sample])
+            encode_s.append(time.perf_counter() - start)
+    figures = {
+        "lidar_s_per_period": float(np.median(lidar_s)),
+        "features_s_per_period": float(np.median(encode_s)),
+    }
+    for envs in (1, 16):
+        rsu = encoded.rsu_features.expand(envs, -1, -1, -1).contiguous()
+        cav = encoded.cav_features.expand(envs, -1, -1, -1, -1).contiguous()
+        sent = torch.rand(envs, *cav.shape[1:2], *cav.shape[-2:]) < 0.05
+        with torch.no_grad():
+            detector.heads(max_fusion(rsu, cav, sent))
+            start = time.perf_counter()
+            for _ in range(10):
+                detector.heads(max_fusion(rsu, cav, sent))
+        figures[f"fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 10
+    return figures
+
+
+def env_steps_per_s(config: SimConfig, source: Path, envs: int, steps: int = 80) -> float:
+    """Environment steps per second (perception in the loop) of a batched environment."""
+    from racooper_sumo.rl.env import BatchedRACooperEnv
+
+    env = BatchedRACooperEnv(envs, config, source=source)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    nvec = env.single_action_space.nvec
+    for _ in range(config.timing.steps_per_period):  # fill the feature cache first
+        env.step(rng.integers(0, nvec, size=(envs, len(nvec))))
+    start = time.perf_counter()
+    for _ in range(steps):
+        env.step(rng.integers(0, nvec, size=(envs, len(nvec))))
+    rate = steps * envs / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) -> None:
+    figures = perception_figures(config, net_path)
+    print(
+        f"perception: LiDAR (RSU + {config.channel.num_links} CAVs) "
+        f"{1e3 * figures['lidar_s_per_period']:.1f} ms/period, feature extraction "
+        f"{1e3 * figures['features_s_per_period']:.1f} ms/period"
+    )
+    for envs in (1, 16):
+        print(
+            f"  fusion + heads, {envs:>2} envs batched: "
+            f"{1e3 * figures[f'fusion_heads_s_per_step_{envs}env']:.1f} ms/step"
+        )
+    if source is None:
+        print("env: pass --data RECORDING to time environment steps")
+        return
+    for envs in (1, 16):
+        rate = env_steps_per_s(config, source, envs)
+        episodes_h = rate * 3600 / config.timing.steps_per_period
+        print(f"env: {envs:>2} envs: {rate:,.0f} steps/s = {episodes_h:,.0f} episodes/h")

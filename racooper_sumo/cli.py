@@ -14,8 +14,6 @@ from typing import Any
 from racooper_sumo.config import ConfigError, SimConfig, load_config, with_overrides
 from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
 
-DEFAULT_METHODS = "random,max_rate,max_features,rsu_alone,all_features"
-
 
 class UsageError(Exception):
     """Wrong command-line usage; the message is the one line the user sees."""
@@ -128,14 +126,32 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     config = _sim_config(args)
     _check_net(args.net)
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    make_allocators(methods)
+    from racooper_sumo.rl.policies import learned_allocators
+
+    learned = learned_allocators(args.policy, args.flat_policy)
+    if args.methods is None:
+        methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
+    else:
+        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for name in ("racooper", "flat_ppo"):
+        if name in methods and name not in learned:
+            raise ValueError(
+                f"method {name}: no trained policy found; train one with `racooper-sumo train`"
+                f"{' --algo flat_ppo' if name == 'flat_ppo' else ''} or pass its file"
+            )
+    make_allocators(methods, learned)
     detector = load_detector(args.weights, config.perception, config.features)
     with tqdm(
         total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
     ) as bar:
         result = run_episodes(
-            config, args.net, methods, args.episodes, detector, on_episode=lambda _: bar.update()
+            config,
+            args.net,
+            methods,
+            args.episodes,
+            detector,
+            extra_allocators=learned,
+            on_episode=lambda _: bar.update(),
         )
     summary = summarize(result)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -215,8 +231,12 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
     )
     train = load_samples(dataset, split.train, config.perception)
     val = load_samples(dataset, split.val, config.perception)
-    torch_seed = config.seed
-    model = BevDetector(config.perception, config.features)
+    import torch
+
+    # Seed the initial weights without touching the global RNG of the caller.
+    with torch.random.fork_rng():
+        torch.manual_seed(config.seed)
+        model = BevDetector(config.perception, config.features)
     out = args.out or DEFAULT_WEIGHTS
     train_detector(
         model,
@@ -226,7 +246,7 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
         checkpoint_path=out,
         batch_size=args.batch_size,
         lr=args.lr,
-        seed=torch_seed,
+        seed=config.seed,
         resume=args.resume,
     )
     print(f"wrote {out}")
@@ -248,12 +268,107 @@ def _cmd_perception_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY, train_racooper
+
+    config = _sim_config(args)
+    dataset, split, _ = _load_split(args, config)
+    if args.algo == "flat_ppo":
+        from racooper_sumo.rl.flat_ppo import train_flat_ppo
+
+        out = args.out or DEFAULT_FLAT_POLICY
+        print(f"training flat PPO for {args.episodes} episodes on {len(split.train)} frames")
+        train_flat_ppo(
+            config,
+            args.data,
+            split.train,
+            args.episodes,
+            out,
+            num_envs=args.envs,
+            detector_path=args.weights,
+        )
+        print(f"wrote {out}")
+        return 0
+    out = args.out or DEFAULT_POLICY
+    print(
+        f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
+        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs), validating on "
+        f"{len(split.val)} frames every {args.val_every} episodes"
+    )
+    train_racooper(
+        config,
+        args.data,
+        split.train,
+        split.val,
+        args.episodes,
+        out,
+        args.log_dir,
+        num_envs=args.envs,
+        val_every=args.val_every,
+        resume=args.resume,
+        detector_path=args.weights,
+    )
+    print(f"wrote {out}; logs in {args.log_dir}")
+    return 0
+
+
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from racooper_sumo import experiments as ex
+
+    _check_net(args.net)
+    out = args.out
+    if args.name == "convergence":
+        png = ex.plot_convergence(args.log_dir / "validation.csv", out)
+        print(f"wrote {png} and {out / 'convergence.csv'}")
+        return 0
+    if args.name == "case_study":
+        config = load_config(None)
+        if args.quick:
+            config = with_overrides(config, {"traffic": {"warmup_s": 45.0}})
+        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+        for png in ex.case_study(config, args.net, out, methods):
+            print(f"wrote {png}")
+        return 0
+    available = ex.experiments(args.quick)
+    names = list(available) if args.name == "all" else [args.name]
+    seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
+    episodes = args.episodes if args.episodes else (3 if args.quick else 60)
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for name in names:
+        experiment = available[name]
+        path = ex.run_sweep(
+            experiment,
+            out,
+            seeds,
+            episodes,
+            methods,
+            args.net,
+            workers=args.workers,
+            backend=args.backend,
+            quick_warmup=args.quick,
+        )
+        table = ex.confidence_table(path)
+        table.to_csv(out / f"{name}_summary.csv", index=False)
+        png = ex.plot_sweep(experiment, table, out / f"{name}.png")
+        shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
+        print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(f"wrote {path}, {out / f'{name}_summary.csv'} and {png}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from racooper_sumo.bench import run_benchmarks
 
     config = _sim_config(args)
     _check_net(args.net)
     run_benchmarks(config, args.net, seconds=args.seconds)
+    if not args.channel_only:
+        import torch
+
+        from racooper_sumo.bench import run_rl_benchmarks
+
+        torch.set_num_threads(args.threads)
+        run_rl_benchmarks(config, args.net, args.data)
     return 0
 
 
@@ -283,9 +398,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
     run.add_argument(
         "--methods",
-        default=DEFAULT_METHODS,
-        help=f"comma-separated methods (default: {DEFAULT_METHODS})",
+        help="comma-separated methods among random, max_rate, max_features, racooper, "
+        "flat_ppo, rsu_alone, all_features (default: all whose weights exist)",
     )
+    run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
+    run.add_argument("--flat-policy", type=Path, help="flat PPO policy (default: shipped)")
     run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
     run.set_defaults(func=_cmd_run)
@@ -325,10 +442,71 @@ def build_parser() -> argparse.ArgumentParser:
         else:
             sub.add_argument("--weights", type=Path, help="weights (default: the shipped ones)")
 
+    train = commands.add_parser("train", help="train the RACooper (HPPO) policy on a recording")
+    _add_sim_arguments(train)
+    train.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
+    train.add_argument(
+        "--episodes", type=_positive_int, default=20000, help="training episodes (20000)"
+    )
+    train.add_argument("--envs", type=_positive_int, default=10, help="batched envs (10)")
+    train.add_argument(
+        "--algo", choices=("hppo", "flat_ppo"), default="hppo", help="learner (default hppo)"
+    )
+    train.add_argument(
+        "--val-every", type=_positive_int, default=100, help="validate every N episodes (100)"
+    )
+    train.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
+    train.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
+    train.add_argument("--out", type=Path, help="policy file (default: the shipped one)")
+    train.add_argument("--log-dir", type=Path, default=Path("runs/hppo"), help="logs, state")
+    train.add_argument("--resume", action="store_true", help="continue from --log-dir's state")
+    train.add_argument("--weights", type=Path, help="detector weights (default: shipped)")
+    train.set_defaults(func=_cmd_train)
+
+    experiment = commands.add_parser("experiment", help="run one of the paper's experiments")
+    experiment.add_argument(
+        "name",
+        choices=(
+            "convergence",
+            "ap",
+            "bandwidth",
+            "period",
+            "case_study",
+            "density",
+            "speed",
+            "fading",
+            "all",
+        ),
+    )
+    experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
+    experiment.add_argument("--seeds", type=_positive_int, help="seeds per point (default 3)")
+    experiment.add_argument(
+        "--episodes", type=_positive_int, help="periods per point and seed (default 60)"
+    )
+    experiment.add_argument(
+        "--methods",
+        default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
+        "all_features",
+        help="methods (those without trained weights are skipped)",
+    )
+    experiment.add_argument("--workers", type=_positive_int, default=2, help="processes (2)")
+    experiment.add_argument("--backend", choices=("local", "ray"), default="local")
+    experiment.add_argument("--out", type=Path, default=Path("results/experiments"))
+    experiment.add_argument(
+        "--log-dir", type=Path, default=Path("runs/hppo"), help="training logs (convergence)"
+    )
+    experiment.set_defaults(func=_cmd_experiment)
+
     bench = commands.add_parser("bench", help="print throughput figures")
     _add_sim_arguments(bench)
     bench.add_argument(
         "--seconds", type=_float, default=2.0, help="time budget per figure [s] (default 2)"
+    )
+    bench.add_argument("--data", type=Path, help="recording to time environment steps on")
+    bench.add_argument("--threads", type=_positive_int, default=2, help="torch threads (2)")
+    bench.add_argument(
+        "--channel-only", action="store_true", help="skip the perception and env figures"
     )
     bench.set_defaults(func=_cmd_bench)
     return parser

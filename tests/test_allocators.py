@@ -12,6 +12,7 @@ from racooper_sumo.rl.allocators import (
     MaxFeaturesAllocator,
     MaxRateAllocator,
     RandomAllocator,
+    ValueWeightedMaxRateAllocator,
     joint_actions,
 )
 
@@ -103,3 +104,28 @@ def test_random_is_uniform_and_seeded():
     allocator.reset(np.random.default_rng(3))
     again = np.array([allocator.allocate(_context(gain_lin)).rb_index for _ in range(4000)])
     assert np.array_equal(draws, again)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_value_weighted_max_rate_equals_brute_force(seed):
+    rng = np.random.default_rng(100 + seed)
+    gain_lin = 10 ** (rng.uniform(-115, -85, size=(4, 2)) / 10)
+    value = rng.uniform(0, 10, size=4)
+    per_link = list(itertools.product(range(2), range(len(POWERS_W))))
+
+    def weighted(rbs, powers_w):
+        total = 0.0
+        for m, (k, p) in enumerate(zip(rbs, powers_w, strict=True)):
+            interference = sum(
+                powers_w[j] * gain_lin[j, k] for j in range(4) if j != m and rbs[j] == k
+            )
+            total += value[m] * RB_HZ * np.log2(1 + p * gain_lin[m, k] / (interference + NOISE_W))
+        return total
+
+    best = max(
+        weighted([c[0] for c in choice], [POWERS_W[c[1]] for c in choice])
+        for choice in itertools.product(per_link, repeat=4)
+    )
+    allocation = ValueWeightedMaxRateAllocator().allocate(_context(gain_lin, remaining=value))
+    achieved = weighted(allocation.rb_index, POWERS_W[allocation.power_index])
+    assert achieved == pytest.approx(best, rel=1e-9)

@@ -54,14 +54,21 @@ def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = pd.read_csv(out / "summary.csv")
     episodes = pd.read_csv(out / "episodes.csv")
-    assert set(summary["method"]) == {"random", "max_rate", "max_features"}
-    assert {"sum_rate_mbps", "delivered_cells", "delivered_fraction"} <= set(summary.columns)
-    assert len(episodes) == 9
-    rate = summary.set_index("method")["sum_rate_mbps"]
+    methods = {"random", "max_rate", "max_features", "rsu_alone", "all_features"}
+    assert set(summary["method"]) == methods
+    columns = {"ap50", "ap70", "sum_rate_mbps", "delivered_cells", "det_loss"}
+    assert columns | {"wanted_delivered_fraction"} <= set(summary.columns)
+    assert len(episodes) == 3 * len(methods)
+    table = summary.set_index("method")
     # Max Rate maximises the decision-time sum rate: on the same channel it beats Random.
-    assert rate["max_rate"] > rate["random"]
-    assert (summary["delivered_fraction"] > 0).all() and (summary["delivered_fraction"] <= 1).all()
-    for method in ("random", "max_rate", "max_features"):
+    assert table.loc["max_rate", "sum_rate_mbps"] > table.loc["random", "sum_rate_mbps"]
+    assert ((summary["ap50"] >= 0) & (summary["ap50"] <= 1)).all()
+    allocated = table.loc[["random", "max_rate", "max_features"]]
+    assert (
+        (allocated["wanted_delivered_fraction"] >= 0)
+        & (allocated["wanted_delivered_fraction"] <= 1)
+    ).all()
+    for method in methods:
         assert method in result.stdout
     # Same seed, same numbers.
     again = _cli(

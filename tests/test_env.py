@@ -102,12 +102,14 @@ def test_batched_env_autoresets_in_the_same_step(
         3, quick_config, source=tiny_recording, detector_path=untrained_detector_path
     )
     obs, _ = batched.reset(seed=0)
+    truncated = np.zeros(3, dtype=bool)
     assert obs.shape == (3, batched.single_observation_space.shape[0])
     rng = np.random.default_rng(1)
-    for step in range(quick_config.timing.steps_per_period):
+    for _ in range(quick_config.timing.steps_per_period):
+        assert not truncated.any()  # no episode ends before T steps
         actions = rng.integers(0, [2] * 4 + [3] * 4, size=(3, 8))
         obs, rewards, terminated, truncated, infos = batched.step(actions)
-    assert truncated.all() and step == quick_config.timing.steps_per_period - 1
+    assert truncated.all()
     assert np.allclose(infos["final_obs"][:, -1], 1.0)  # the last obs of the ended episodes
     assert np.allclose(obs[:, -1], 0.0)  # already the next episodes' first obs
     assert np.isfinite(infos["episode_return"]).all()

@@ -276,7 +276,8 @@ def train_detector(
 ) -> dict:
     """Adam with a cosine schedule; a checkpoint after every epoch; ``resume`` continues one."""
     rng = np.random.default_rng(seed)
-    torch.manual_seed(seed)
+    # Denormal floats slow CPU convolutions badly once weights settle; flush them to zero.
+    torch.set_flush_denormal(True)
     optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=1e-5)
     steps_per_epoch = math.ceil(len(train) / batch_size)
     scheduler = torch.optim.lr_scheduler.OneCycleLR(

@@ -131,6 +131,36 @@ class MaxRateAllocator:
         return _silence_padded(allocation, context.link_mask)
 
 
+class ValueWeightedMaxRateAllocator:
+    """Value-weighted Max Rate: the joint choice maximising sum_m v_m R_m on decision-time CSI.
+
+    A stronger heuristic than Max Rate: the same exhaustive search, but each link's rate counts
+    as much as the value v_m^t (Eq. 19) the RSU still expects from it.
+    """
+
+    name = "weighted_max_rate"
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        num_links, num_rbs = context.gain_lin.shape
+        rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
+        rates_bps = link_rates_bps(
+            context.gain_lin[None],
+            rb_index,
+            context.power_levels_w[power_index],
+            context.noise_w,
+            context.rb_bandwidth_hz,
+        )
+        value = np.where(context.link_mask, context.remaining_value, 0.0)
+        best = int(np.argmax(rates_bps @ value))
+        allocation = Allocation(
+            rb_index=rb_index[best].copy(), power_index=power_index[best].copy()
+        )
+        return _silence_padded(allocation, context.link_mask)
+
+
 class MaxFeaturesAllocator:
     """Max Features: the K links with most remaining value, on different RBs, at max power.
 
@@ -165,5 +195,6 @@ BASELINES: dict[str, type] = {
     RandomAllocator.name: RandomAllocator,
     MaxRateAllocator.name: MaxRateAllocator,
     MaxFeaturesAllocator.name: MaxFeaturesAllocator,
+    ValueWeightedMaxRateAllocator.name: ValueWeightedMaxRateAllocator,
 }
 """Baseline allocators by their method name (the ``method`` column of the results)."""

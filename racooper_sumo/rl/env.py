@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import (
@@ -227,6 +228,9 @@ class BatchedRACooperEnv:
     a recording, frames ``indices[i * len / N:]`` onwards in order; live, its own SUMO stream is
     not possible (libsumo: one simulation per process), so live frames are dealt round-robin.
     """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
+    render_mode = None
 
     def __init__(
         self,

@@ -93,7 +93,7 @@ def _repeat(encoded: EncodedBatch, times: int) -> EncodedBatch:
 @torch.no_grad()
 def _bound_rows(
     detector: BevDetector, config: SimConfig, encoded: EncodedBatch, gt: np.ndarray
-) -> dict[str, tuple[np.ndarray, float]]:
+) -> dict[str, tuple[np.ndarray, float, float]]:
     cells = encoded.cav_features.shape[-2:]
     cavs = encoded.cav_mask.shape[1]
     targets = encode_targets([gt], config.perception, config.features)
@@ -102,8 +102,8 @@ def _bound_rows(
         sent = torch.full((1, cavs, *cells), send, dtype=torch.bool)
         fused = detector.fuse(encoded.rsu_features, encoded.cav_features, sent, encoded.cav_mask)
         head = detector.heads(fused)
-        loss = float(detection_loss(head, targets, config.perception).total[0])
-        out[name] = (detect(head, config.perception)[0], loss)
+        parts = detection_loss(head, targets, config.perception)
+        out[name] = (detect(head, config.perception)[0], float(parts.total[0]), float(parts.cls[0]))
     return out
 
 
@@ -115,6 +115,7 @@ def run_episodes(
     detector: BevDetector,
     extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
     on_episode: Callable[[int], None] | None = None,
+    trace: list[dict] | None = None,
 ) -> RunResult:
     """Run ``episodes`` live SUMO periods through every method.
 
@@ -186,10 +187,10 @@ def run_episodes(
                 "num_cavs": int(selection.mask.sum()),
                 "num_gt": len(gt),
             }
-            for name, (dets, loss) in _bound_rows(detector, config, encoded, gt).items():
+            for name, (dets, loss, cls) in _bound_rows(detector, config, encoded, gt).items():
                 if name in allocators:
                     detections[name].append(dets)
-                    rows.append({"method": name, **base, "det_loss": loss})
+                    rows.append({"method": name, **base, "det_loss": loss, "cls_loss": cls})
             if periods is not None:
                 rows.extend(
                     _allocate_period(
@@ -202,6 +203,7 @@ def run_episodes(
                         method_seq,
                         base,
                         detections,
+                        trace,
                     )
                 )
             if on_episode is not None:
@@ -219,8 +221,10 @@ def _allocate_period(
     method_seq: np.random.SeedSequence,
     base: dict,
     detections: dict[str, list[np.ndarray]],
+    trace: list[dict] | None = None,
 ) -> list[dict]:
-    """Every allocating method through the T steps of one period, batched."""
+    """Every allocating method through the T steps of one period, batched; with ``trace``, one
+    dict per method, step and CAV is appended (rate and remaining value v_m^t before the step)."""
     num = len(allocating)
     periods.start(range(num), [period] * num, _repeat(encoded, num), [gt] * num)
     for name, seq in zip(allocating, method_seq.spawn(num), strict=True):
@@ -239,7 +243,21 @@ def _allocate_period(
             allocation = allocators[name].allocate(contexts[env])
             rb[env], power[env] = allocation.rb_index, allocation.power_index
         rb[done] = NO_RB  # a finished period sends nothing more
+        value_before = periods.remaining_value().copy()
         result = periods.step(rb, power)
+        if trace is not None:
+            for env, name in enumerate(allocating):
+                for m in range(num_links):
+                    trace.append(
+                        {
+                            "method": name,
+                            "step": int(steps_run[env]),
+                            "cav": m,
+                            "rate_mbps": float(result.rates_bps[env, :, m].mean() / 1e6),
+                            "remaining_value": float(value_before[env, m]),
+                            "cells_sent": int(result.cells_sent[env, m]),
+                        }
+                    )
         live = ~done
         steps_run += live
         rate_sum += np.where(live, result.rate_term, 0.0)
@@ -258,6 +276,7 @@ def _allocate_period(
             "method": name,
             **base,
             "det_loss": float(periods.det_loss[env]),
+            "cls_loss": float(periods.cls_loss[env]),
             "steps_run": int(steps_run[env]),
             "terminated": bool(done[env]),
             "sum_rate_mbps": float(rate_sum[env] / run),
@@ -281,6 +300,7 @@ def summarize(result: RunResult) -> pd.DataFrame:
         ap = ap_at(result.detections[method], result.ground_truth)
         row = {"method": method, "episodes": len(group), "ap50": ap["ap50"], "ap70": ap["ap70"]}
         row["det_loss"] = group["det_loss"].mean()
+        row["cls_loss"] = group["cls_loss"].mean()
         if "sum_rate_mbps" in group and group["sum_rate_mbps"].notna().any():
             rate = group["sum_rate_mbps"]
             row["sum_rate_mbps"] = rate.mean()

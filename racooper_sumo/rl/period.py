@@ -111,6 +111,7 @@ class CollaborativePeriods:
         self.channels: list[PeriodChannel | None] = [None] * e
         self.step_index = np.zeros(e, dtype=np.int64)
         self.det_loss = np.zeros(e)
+        self.cls_loss = np.zeros(e)
         self.initial_gain = torch.zeros(e, m, *cells)
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
@@ -157,8 +158,9 @@ class CollaborativePeriods:
         )
         for field, value in zip(self.targets, targets, strict=True):
             field[ids] = value
-        loss = detection_loss(head, targets, self.config.perception).total.numpy()
-        self.det_loss[list(env_ids)] = loss
+        parts = detection_loss(head, targets, self.config.perception)
+        self.det_loss[list(env_ids)] = parts.total.numpy()
+        self.cls_loss[list(env_ids)] = parts.cls.numpy()
         masked = SelectionState(cav_conf, torch.zeros_like(sent[ids]), encoded.cav_mask)
         self.initial_gain[ids] = gain_map(masked.cav_confidence_masked, request_map(rsu_confidence))
         self.step_index[list(env_ids)] = 0
@@ -232,7 +234,9 @@ class CollaborativePeriods:
         head = self.detector.heads(fused)
         self.last_head = head
         self.rsu_confidence = self.detector.confidence_from(head)
-        loss = detection_loss(head, self.targets, self.config.perception).total.numpy()
+        parts = detection_loss(head, self.targets, self.config.perception)
+        loss = parts.total.numpy()
+        self.cls_loss = parts.cls.numpy()
         drop = self.det_loss - loss
         self.det_loss = loss
         rate_mbps = rates.sum(axis=-1).mean(axis=-1) / 1e6

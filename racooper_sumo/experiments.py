@@ -1,0 +1,373 @@
+"""The paper's experiments (Section V) and the ones beyond it, each a CSV and a PNG.
+
+A sweep experiment is a list of points (configuration overrides) run for several seeds; every
+(point, seed) runs `rl.evaluate.run_episodes` with every method on the same live SUMO periods
+and appends one row per method to ``<out>/<name>.csv`` as soon as it finishes, so an
+interrupted sweep resumes without redoing or losing points. Points run in parallel processes
+(spawned: libsumo allows one simulation per process), or on Ray with ``backend="ray"``.
+
+Confidence intervals: mean over seeds +- t_{0.975, n-1} s / sqrt(n).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from racooper_sumo.config import SimConfig, with_overrides
+
+PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
+
+
+class Point(NamedTuple):
+    """One setting of a sweep: its x value and the configuration overrides it applies."""
+
+    x: float | str
+    overrides: dict[str, Any]
+
+
+class Experiment(NamedTuple):
+    name: str
+    x_label: str
+    points: list[Point]
+    metrics: tuple[str, ...]
+    """Columns of the summary plotted against x, one panel each."""
+    description: str
+
+
+def _bandwidth(mhz: float) -> dict:
+    return {"channel": {"bandwidth_hz": round(mhz * 1e6)}}
+
+
+def experiments(quick: bool = False) -> dict[str, Experiment]:
+    """Every sweep experiment; ``quick`` keeps fewer points (for CI and the notebook)."""
+    bandwidths = [2.5, 3.0, 3.5] if quick else [round(2.5 + 0.1 * i, 1) for i in range(11)]
+    periods = [100, 200] if quick else [100, 150, 180, 200]
+    densities = [300, 900] if quick else [200, 400, 600, 800, 1000]
+    speeds = [10, 25] if quick else [5, 10, 15, 20, 25]
+    return {
+        "ap": Experiment(
+            "ap",
+            "bandwidth [MHz]",
+            [Point(3.0, _bandwidth(3.0))],
+            ("ap50", "ap70"),
+            "AP@0.5/0.7 of every method at 3 MHz (paper Table III / Fig. 5)",
+        ),
+        "bandwidth": Experiment(
+            "bandwidth",
+            "bandwidth [MHz]",
+            [Point(b, _bandwidth(b)) for b in bandwidths],
+            ("ap50", "ap70", "det_loss", "cls_loss", "sum_rate_mbps"),
+            "AP, detection/classification loss and sum rate versus bandwidth, policy trained at "
+            "3 MHz (paper Fig. 6-8)",
+        ),
+        "period": Experiment(
+            "period",
+            "period [ms]",
+            [Point(p, {"timing": {"period_ms": p}}) for p in periods],
+            ("ap50", "ap70"),
+            "AP versus perception period (paper Fig. 9)",
+        ),
+        "density": Experiment(
+            "density",
+            "density [veh/h/approach]",
+            [Point(d, {"traffic": {"density_veh_per_h": float(d)}}) for d in densities],
+            ("ap50", "ap70", "sum_rate_mbps"),
+            "AP versus traffic density (beyond the paper)",
+        ),
+        "speed": Experiment(
+            "speed",
+            "max speed [km/h]",
+            [Point(v, {"traffic": {"max_speed_kmh": float(v)}}) for v in speeds],
+            ("ap50", "ap70", "sum_rate_mbps"),
+            "AP versus maximum speed (beyond the paper)",
+        ),
+        "fading": Experiment(
+            "fading",
+            "fading model",
+            [Point(mode, {"channel": {"fading_mode": mode}}) for mode in ("doppler", "iid")],
+            ("ap50", "ap70", "sum_rate_mbps"),
+            "Doppler (Gauss-Markov) versus iid fading",
+        ),
+    }
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    out = json.loads(json.dumps(base))
+    for key, value in extra.items():
+        if isinstance(value, dict):
+            out[key] = _merge(out.get(key, {}), value)
+        else:
+            out[key] = value
+    return out
+
+
+def run_point(
+    overrides: dict, seed: int, episodes: int, methods: Sequence[str], net: str, quick_warmup: bool
+) -> list[dict]:
+    """One (point, seed): every method over ``episodes`` live periods; one summary row each."""
+    import torch
+
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.rl.evaluate import run_episodes, summarize
+    from racooper_sumo.rl.policies import learned_allocators
+
+    torch.set_num_threads(1)  # one process per core
+    extra = {"seed": seed}
+    if quick_warmup:
+        extra["traffic"] = {"warmup_s": 45.0}
+    config = with_overrides(SimConfig(), _merge(overrides, extra))
+    detector = load_detector(None, config.perception, config.features)
+    learned = learned_allocators()
+    chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
+    result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
+    return summarize(result).to_dict("records")
+
+
+def _key(x: Any, seed: int) -> str:
+    return f"{x}|{seed}"
+
+
+def _done_keys(path: Path) -> set[str]:
+    if not path.is_file():
+        return set()
+    frame = pd.read_csv(path)
+    return {_key(x, s) for x, s in zip(frame["x"], frame["seed"], strict=True)}
+
+
+def _append_rows(path: Path, rows: list[dict]) -> None:
+    """Append rows and fsync, so a finished point survives an interrupted sweep."""
+    new = not path.is_file()
+    with path.open("a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), extrasaction="ignore")
+        if new:
+            writer.writeheader()
+        writer.writerows(rows)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def _columns(path: Path) -> list[str] | None:
+    if not path.is_file():
+        return None
+    with path.open() as handle:
+        return next(csv.reader(handle))
+
+
+def run_sweep(
+    experiment: Experiment,
+    out_dir: Path,
+    seeds: Sequence[int],
+    episodes: int,
+    methods: Sequence[str],
+    net: Path,
+    workers: int = 2,
+    backend: str = "local",
+    quick_warmup: bool = False,
+    on_point: Callable[[str], None] = print,
+) -> Path:
+    """Run every (point, seed) not yet in ``<out_dir>/<name>.csv``; returns that CSV."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"{experiment.name}.csv"
+    done = _done_keys(path)
+    todo = [(p, s) for p in experiment.points for s in seeds if _key(p.x, s) not in done]
+    if not todo:
+        on_point(f"{experiment.name}: every point already in {path}")
+        return path
+    header = _columns(path)
+
+    def record(point: Point, seed: int, rows: list[dict]) -> None:
+        nonlocal header
+        tagged = [{"x": point.x, "seed": seed, **row} for row in rows]
+        if header is None:
+            header = list(tagged[0])
+        _append_rows(path, [{k: r.get(k, "") for k in header} for r in tagged])
+        on_point(f"{experiment.name}: x={point.x} seed={seed} done")
+
+    args = [(p.overrides, s, episodes, list(methods), str(net), quick_warmup) for p, s in todo]
+    if backend == "ray":
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        remote = ray.remote(num_cpus=1)(run_point)
+        futures = {remote.remote(*a): (p, s) for a, (p, s) in zip(args, todo, strict=True)}
+        pending = list(futures)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            point, seed = futures[ready[0]]
+            record(point, seed, ray.get(ready[0]))
+    elif backend == "local":
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = {
+                pool.submit(run_point, *a): (p, s) for a, (p, s) in zip(args, todo, strict=True)
+            }
+            for future in as_completed(futures):
+                point, seed = futures[future]
+                record(point, seed, future.result())
+    else:
+        raise ValueError(f"backend={backend!r} must be 'local' or 'ray'")
+    return path
+
+
+def confidence_table(path: Path) -> pd.DataFrame:
+    """Mean and 95% t-interval half-width over seeds per (x, method) of every metric."""
+    from scipy import stats
+
+    frame = pd.read_csv(path)
+    metrics = [c for c in frame.columns if c not in ("x", "seed", "method", "episodes")]
+    rows = []
+    for (x, method), group in frame.groupby(["x", "method"], sort=False):
+        row = {"x": x, "method": method, "seeds": len(group)}
+        n = len(group)
+        factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n) if n > 1 else 0.0
+        for metric in metrics:
+            values = pd.to_numeric(group[metric], errors="coerce").dropna()
+            row[metric] = values.mean() if len(values) else np.nan
+            row[f"{metric}_ci95"] = factor * values.std(ddof=1) if len(values) > 1 else 0.0
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metrics = [m for m in experiment.metrics if m in table]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
+    categorical = not pd.api.types.is_numeric_dtype(table["x"])
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        for method, group in table.groupby("method", sort=False):
+            values = group[metric]
+            if values.isna().all():
+                continue
+            x = np.arange(len(group)) if categorical else group["x"].astype(float)
+            scale = 100.0 if metric.startswith("ap") else 1.0
+            ax.errorbar(
+                x,
+                scale * values,
+                yerr=scale * group[f"{metric}_ci95"],
+                marker="o",
+                capsize=3,
+                label=method,
+            )
+            if categorical:
+                ax.set_xticks(np.arange(len(group)), group["x"])
+        ax.set_xlabel(experiment.x_label)
+        ax.set_ylabel(metric.replace("ap50", "AP@0.5 [%]").replace("ap70", "AP@0.7 [%]"))
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(experiment.description, fontsize=9)
+    fig.tight_layout()
+    tmp = png.with_name(f".{png.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(png)
+    return png
+
+
+def plot_convergence(validation_csv: Path, out_dir: Path) -> Path:
+    """Validation return every 100 episodes with Random as reference (paper Fig. 4)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not validation_csv.is_file():
+        raise ValueError(
+            f"{validation_csv}: not found; it is written by `racooper-sumo train --log-dir DIR`"
+        )
+    frame = pd.read_csv(validation_csv)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(out_dir / "convergence.csv", index=False)
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    ax.plot(frame["episodes"], frame["racooper_return"], label="RACooper (HPPO)")
+    ax.plot(frame["episodes"], frame["random_return"], "--", label="Random")
+    ax.set_xlabel("training episodes")
+    ax.set_ylabel("validation return")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    png = out_dir / "convergence.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
+
+
+def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[str]) -> list[Path]:
+    """One intersection period (paper Fig. 10-11): per-CAV rate and remaining value over the T
+    steps for every method, and a BEV picture of each method's detections against the truth."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    from racooper_sumo.perception.boxes import box_corners
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.perception.metrics import ap_at
+    from racooper_sumo.rl.evaluate import run_episodes
+    from racooper_sumo.rl.policies import learned_allocators
+
+    detector = load_detector(None, config.perception, config.features)
+    learned = learned_allocators()
+    chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
+    trace: list[dict] = []
+    result = run_episodes(config, net, chosen, 1, detector, extra_allocators=learned, trace=trace)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    steps = pd.DataFrame(trace)
+    steps.to_csv(out_dir / "case_study_steps.csv", index=False)
+    allocating = list(dict.fromkeys(steps["method"]))
+    fig, axes = plt.subplots(
+        2, len(allocating), figsize=(3.6 * len(allocating), 5.6), squeeze=False, sharey="row"
+    )
+    for col, method in enumerate(allocating):
+        group = steps[steps["method"] == method]
+        for cav, cav_steps in group.groupby("cav"):
+            axes[0][col].plot(cav_steps["step"], cav_steps["rate_mbps"], label=f"CAV {cav + 1}")
+            axes[1][col].plot(cav_steps["step"], cav_steps["remaining_value"])
+        axes[0][col].set_title(method)
+        axes[1][col].set_xlabel("step")
+    axes[0][0].set_ylabel("rate [Mbit/s]")
+    axes[1][0].set_ylabel("remaining value v_m")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    curves = out_dir / "case_study_steps.png"
+    fig.savefig(curves, dpi=110)
+    plt.close(fig)
+
+    shown = [m for m in chosen if m in result.detections]
+    fig, axes = plt.subplots(1, len(shown), figsize=(3.4 * len(shown), 3.6), squeeze=False)
+    half = config.perception.grid_half_extent_m
+    gt = result.ground_truth[0]
+    for ax, method in zip(axes[0], shown, strict=True):
+        dets = result.detections[method][0]
+        for corners in box_corners(gt):
+            ax.add_patch(Polygon(corners, fill=False, edgecolor="green", linewidth=1.2))
+        for corners in box_corners(dets[:, :5]) if len(dets) else []:
+            ax.add_patch(Polygon(corners, fill=False, edgecolor="red", linewidth=0.9))
+        ap = ap_at([dets], [gt])
+        ax.plot(0, 0, "k^", markersize=6)
+        ax.set_xlim(-half, half)
+        ax.set_ylim(-half, half)
+        ax.set_aspect("equal")
+        ax.set_title(f"{method}\nAP@0.5 {100 * ap['ap50']:.0f}%", fontsize=8)
+        ax.tick_params(labelsize=6)
+    fig.suptitle("green: ground truth, red: detections, triangle: RSU", fontsize=8)
+    fig.tight_layout()
+    bev = out_dir / "case_study_bev.png"
+    fig.savefig(bev, dpi=110)
+    plt.close(fig)
+    return [curves, bev]

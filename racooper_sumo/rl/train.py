@@ -1,0 +1,137 @@
+"""Training of the RACooper policy (HPPO) and of the flat PPO baseline, with validation.
+
+``train_racooper`` trains HPPO on a batched environment over the recording's training frames,
+validates every ``val_every`` episodes on the validation frames (greedy policy, one episode per
+frame, the mean return; Random's mean return on the same frames as the reference, as in the
+paper's Fig. 4), writes a CSV and a TensorBoard log, and saves an atomic training checkpoint at
+each validation so ``resume`` continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from racooper_sumo.config import SimConfig
+from racooper_sumo.rl.env import BatchedRACooperEnv
+from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig, train_hppo
+
+PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
+DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
+"""HPPO policy shipped in the package, trained at 3 MHz by ``racooper-sumo train``."""
+DEFAULT_FLAT_POLICY = PACKAGE_DATA / "flat_ppo.zip"
+"""Flat PPO (stable-baselines3) baseline shipped in the package."""
+
+
+def validation_return(
+    env: BatchedRACooperEnv, policy: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int
+) -> float:
+    """Mean undiscounted return of ``policy`` over ``episodes`` episodes of ``env``."""
+    obs, _ = env.reset(seed=seed)
+    returns: list[float] = []
+    running = np.zeros(env.num_envs)
+    while len(returns) < episodes:
+        obs, reward, terminated, truncated, _ = env.step(policy(obs))
+        running += reward
+        for i in np.flatnonzero(terminated | truncated):
+            returns.append(float(running[i]))
+            running[i] = 0.0
+    return float(np.mean(returns[:episodes]))
+
+
+def _append_csv(path: Path, row: dict) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(row))
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def train_racooper(
+    config: SimConfig,
+    data: Path,
+    train_indices: Sequence[int],
+    val_indices: Sequence[int],
+    episodes: int,
+    out: Path,
+    log_dir: Path,
+    num_envs: int = 16,
+    val_every: int = 100,
+    hppo: HPPOConfig | None = None,
+    resume: bool = False,
+    detector_path: Path | None = None,
+    log: Callable[[str], None] = print,
+) -> HPPOAgent:
+    """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``)."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    log_dir.mkdir(parents=True, exist_ok=True)
+    state_path = log_dir / "training_state.pt"
+    train_env = BatchedRACooperEnv(
+        num_envs, config, source=data, detector_path=detector_path, indices=train_indices
+    )
+    val_env = BatchedRACooperEnv(
+        len(val_indices), config, source=data, detector=train_env.detector, indices=val_indices
+    )
+    if resume and state_path.is_file():
+        agent = HPPOAgent.load_training_state(state_path)
+        log(f"resumed at episode {agent.episodes_done}")
+    else:
+        agent = HPPOAgent.from_spaces(
+            train_env.single_observation_space,
+            train_env.single_action_space,
+            hppo or HPPOConfig(seed=config.seed),
+        )
+        for name in ("updates.csv", "validation.csv"):
+            (log_dir / name).unlink(missing_ok=True)
+    writer = SummaryWriter(str(log_dir / "tensorboard"))
+    rng = np.random.default_rng(config.seed)
+    space = train_env.single_action_space
+
+    def random_policy(obs: np.ndarray) -> np.ndarray:
+        return rng.integers(0, space.nvec, size=(len(obs), len(space.nvec)))
+
+    random_return = validation_return(val_env, random_policy, len(val_indices), seed=1)
+    started = time.perf_counter()
+    target = agent.episodes_done
+    while target < episodes:
+        target = min(episodes, (agent.episodes_done // val_every + 1) * val_every)
+        for stats in train_hppo(agent, train_env, target):
+            row = {"seconds": round(time.perf_counter() - started, 2), **stats.as_dict()}
+            _append_csv(log_dir / "updates.csv", row)
+            for key, value in stats.as_dict().items():
+                writer.add_scalar(f"train/{key}", value, stats.episodes)
+        val = validation_return(
+            val_env, lambda obs: agent.act(obs, greedy=True), len(val_indices), seed=1
+        )
+        elapsed = time.perf_counter() - started
+        _append_csv(
+            log_dir / "validation.csv",
+            {
+                "episodes": agent.episodes_done,
+                "seconds": round(elapsed, 2),
+                "racooper_return": val,
+                "random_return": random_return,
+            },
+        )
+        writer.add_scalar("val/racooper_return", val, agent.episodes_done)
+        writer.add_scalar("val/random_return", random_return, agent.episodes_done)
+        agent.save_training_state(state_path)
+        agent.save(out)
+        log(
+            f"episodes {agent.episodes_done:>6}  val return {val:8.3f}  "
+            f"(random {random_return:8.3f})  {agent.episodes_done / max(elapsed, 1e-9) * 3600:,.0f}"
+            " episodes/h"
+        )
+    writer.close()
+    train_env.close()
+    val_env.close()
+    return agent

@@ -1,0 +1,74 @@
+"""Sweeps: results append per finished point, an interrupted sweep resumes, the Ray backend
+gives the same rows as local processes, intervals are t-intervals over seeds."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from racooper_sumo import experiments as ex
+from racooper_sumo.scenario import BUNDLED_NET
+
+METHODS = ["random", "max_rate"]
+
+
+def _experiment(points):
+    return ex.Experiment(
+        "toy",
+        "bandwidth [MHz]",
+        [ex.Point(b, {"channel": {"bandwidth_hz": b * 1e6}}) for b in points],
+        ("ap50", "sum_rate_mbps"),
+        "toy sweep",
+    )
+
+
+def test_sweep_appends_per_point_and_resumes_without_redoing(tmp_path):
+    messages = []
+    kwargs = dict(
+        seeds=[0],
+        episodes=1,
+        methods=METHODS,
+        net=BUNDLED_NET,
+        workers=2,
+        quick_warmup=True,
+        on_point=messages.append,
+    )
+    path = ex.run_sweep(_experiment([2.5]), tmp_path, **kwargs)
+    first = pd.read_csv(path)
+    assert sorted(first["method"]) == sorted(METHODS) and set(first["x"]) == {2.5}
+    messages.clear()
+    ex.run_sweep(_experiment([2.5, 3.5]), tmp_path, **kwargs)
+    assert messages == ["toy: x=3.5 seed=0 done"]  # 2.5 was not run again
+    both = pd.read_csv(path)
+    assert len(both) == 2 * len(METHODS)
+    pd.testing.assert_frame_equal(both.iloc[: len(first)], first)
+    rate = both.set_index(["x", "method"])["sum_rate_mbps"]
+    assert rate[(3.5, "max_rate")] > rate[(2.5, "max_rate")]  # more bandwidth, more rate
+
+
+def test_ray_backend_matches_local_processes(tmp_path):
+    pytest.importorskip("ray")
+    kwargs = dict(
+        seeds=[1],
+        episodes=1,
+        methods=METHODS,
+        net=BUNDLED_NET,
+        workers=1,
+        quick_warmup=True,
+        on_point=lambda _: None,
+    )
+    local = pd.read_csv(ex.run_sweep(_experiment([3.0]), tmp_path / "local", **kwargs))
+    ray_rows = pd.read_csv(
+        ex.run_sweep(_experiment([3.0]), tmp_path / "ray", backend="ray", **kwargs)
+    )
+    pd.testing.assert_frame_equal(local, ray_rows)
+
+
+def test_confidence_table_is_a_t_interval_over_seeds(tmp_path):
+    path = tmp_path / "s.csv"
+    pd.DataFrame(
+        {"x": [1, 1, 1], "seed": [0, 1, 2], "method": ["a"] * 3, "ap50": [0.5, 0.6, 0.7]}
+    ).to_csv(path, index=False)
+    table = ex.confidence_table(path)
+    # mean 0.6, s = 0.1, t_{0.975, 2} = 4.302653 -> half-width 4.302653 * 0.1 / sqrt(3)
+    assert table.loc[0, "ap50"] == pytest.approx(0.6)
+    assert table.loc[0, "ap50_ci95"] == pytest.approx(4.302653 * 0.1 / np.sqrt(3), rel=1e-5)

@@ -1,0 +1,96 @@
+"""Training commands end to end at tiny size: HPPO with validation and resume, flat SB3 PPO,
+and `run` with both learned methods."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+
+from racooper_sumo.perception.datasets import V2XSimDataset
+from racooper_sumo.perception.detector import split_by_scene
+from racooper_sumo.rl.flat_ppo import train_flat_ppo
+from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
+from racooper_sumo.rl.train import train_racooper
+
+SMALL = HPPOConfig(hidden_sizes=(32, 32), seed=0)
+
+
+def test_hppo_training_validates_checkpoints_and_resumes(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path
+):
+    split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
+    kwargs = dict(
+        num_envs=2,
+        val_every=10,
+        hppo=SMALL,
+        detector_path=untrained_detector_path,
+        log=lambda _: None,
+    )
+    out, logs = tmp_path / "policy.pt", tmp_path / "logs"
+    agent = train_racooper(
+        quick_config, tiny_recording, split.train, split.val, 20, out, logs, **kwargs
+    )
+    validation = pd.read_csv(logs / "validation.csv")
+    assert len(validation) == 2 and (validation["episodes"] >= [10, 20]).all()
+    assert {"racooper_return", "random_return"} <= set(validation.columns)
+    assert (logs / "updates.csv").is_file() and (logs / "tensorboard").is_dir()
+    probe = np.random.default_rng(0).normal(size=(5, agent.obs_dim)).astype(np.float32)
+    np.testing.assert_array_equal(
+        HPPOAgent.load(out).act(probe, greedy=True), agent.act(probe, greedy=True)
+    )
+    resumed = train_racooper(
+        quick_config, tiny_recording, split.train, split.val, 30, out, logs, resume=True, **kwargs
+    )
+    assert resumed.episodes_done >= 30
+    assert len(pd.read_csv(logs / "validation.csv")) == 3
+
+
+def test_flat_ppo_trains_a_few_updates_and_run_uses_both_policies(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path
+):
+    split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
+    flat = tmp_path / "flat.zip"
+    model = train_flat_ppo(
+        quick_config,
+        tiny_recording,
+        split.train,
+        20,
+        flat,
+        num_envs=2,
+        detector_path=untrained_detector_path,
+        hidden_sizes=(16, 16),
+    )
+    steps = quick_config.timing.steps_per_period
+    assert model.num_timesteps == 20 * steps and flat.is_file()
+    policy = tmp_path / "policy.pt"
+    HPPOAgent.from_spaces(model.observation_space, model.action_space, SMALL).save(policy)
+    config = tmp_path / "quick.toml"
+    config.write_text("seed = 5\n[traffic]\nwarmup_s = 45.0\n")
+    out = tmp_path / "out"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "racooper_sumo.cli",
+            "run",
+            "--config",
+            str(config),
+            "--episodes",
+            "2",
+            "--weights",
+            str(untrained_detector_path),
+            "--policy",
+            str(policy),
+            "--flat-policy",
+            str(flat),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    summary = pd.read_csv(out / "summary.csv")
+    assert {"racooper", "flat_ppo", "max_rate", "rsu_alone"} <= set(summary["method"])
