@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
@@ -24,6 +22,7 @@ import numpy as np
 import torch
 
 from racooper_sumo.config import FeatureConfig, PerceptionConfig
+from racooper_sumo.io import torch_save_atomic
 from racooper_sumo.perception.bev import voxelize
 from racooper_sumo.perception.loss import DetectionLoss, detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
@@ -187,21 +186,9 @@ def evaluate_bounds(
     return results
 
 
-def _atomic_torch_save(obj: object, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
-        torch.save(obj, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_detector(model: BevDetector, path: Path, summary: dict) -> None:
     """Weights + the configuration they were trained with, written atomically."""
-    _atomic_torch_save(
+    torch_save_atomic(
         {
             "state_dict": model.state_dict(),
             "perception": asdict(model.perception),
@@ -322,7 +309,7 @@ def train_detector(
         }
         history.append(record)
         log(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in record.items()}))
-        _atomic_torch_save(
+        torch_save_atomic(
             {
                 "model": model.state_dict(),
                 "optimizer": optimizer.state_dict(),

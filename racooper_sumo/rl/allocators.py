@@ -106,6 +106,27 @@ def joint_actions(num_links: int, num_rbs: int, num_powers: int) -> tuple[np.nda
     return rb_index, power_index
 
 
+def joint_rates_bps(context: AllocationContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rates [N, M] of every joint action on the decision-time CSI, with its RB and power
+    indices [N, M] (N = (K P)^M), in one vectorised call of Eq. (12)."""
+    num_links, num_rbs = context.gain_lin.shape
+    rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
+    rates_bps = link_rates_bps(
+        context.gain_lin[None],
+        rb_index,
+        context.power_levels_w[power_index],
+        context.noise_w,
+        context.rb_bandwidth_hz,
+    )
+    return rates_bps, rb_index, power_index
+
+
+def _best_joint(context: AllocationContext, score: np.ndarray, rb_index, power_index) -> Allocation:
+    best = int(np.argmax(score))
+    allocation = Allocation(rb_index=rb_index[best].copy(), power_index=power_index[best].copy())
+    return _silence_padded(allocation, context.link_mask)
+
+
 class MaxRateAllocator:
     """Max Rate: the joint RB x power choice of highest sum rate on the decision-time CSI."""
 
@@ -115,20 +136,8 @@ class MaxRateAllocator:
         del rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        num_links, num_rbs = context.gain_lin.shape
-        rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
-        rates_bps = link_rates_bps(
-            context.gain_lin[None],
-            rb_index,
-            context.power_levels_w[power_index],
-            context.noise_w,
-            context.rb_bandwidth_hz,
-        )
-        best = int(np.argmax(rates_bps.sum(axis=-1)))
-        allocation = Allocation(
-            rb_index=rb_index[best].copy(), power_index=power_index[best].copy()
-        )
-        return _silence_padded(allocation, context.link_mask)
+        rates_bps, rb_index, power_index = joint_rates_bps(context)
+        return _best_joint(context, rates_bps.sum(axis=-1), rb_index, power_index)
 
 
 class ValueWeightedMaxRateAllocator:
@@ -144,21 +153,9 @@ class ValueWeightedMaxRateAllocator:
         del rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        num_links, num_rbs = context.gain_lin.shape
-        rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
-        rates_bps = link_rates_bps(
-            context.gain_lin[None],
-            rb_index,
-            context.power_levels_w[power_index],
-            context.noise_w,
-            context.rb_bandwidth_hz,
-        )
+        rates_bps, rb_index, power_index = joint_rates_bps(context)
         value = np.where(context.link_mask, context.remaining_value, 0.0)
-        best = int(np.argmax(rates_bps @ value))
-        allocation = Allocation(
-            rb_index=rb_index[best].copy(), power_index=power_index[best].copy()
-        )
-        return _silence_padded(allocation, context.link_mask)
+        return _best_joint(context, rates_bps @ value, rb_index, power_index)
 
 
 class MaxFeaturesAllocator:

@@ -55,8 +55,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,6 +67,7 @@ from gymnasium.vector import AutoresetMode
 from torch import nn
 
 from racooper_sumo.config import ConfigError
+from racooper_sumo.io import torch_save_atomic
 from racooper_sumo.rl.allocators import NO_RB, Allocation
 
 CHECKPOINT_FORMAT = "racooper-hppo"
@@ -405,7 +404,7 @@ class HPPOAgent(nn.Module):
 
     def save(self, path: str | Path) -> Path:
         """Write config, dimensions and network weights to ``path`` atomically."""
-        return _atomic_torch_save(self._payload(), path)
+        return torch_save_atomic(self._payload(), path)
 
     def save_training_state(self, path: str | Path) -> Path:
         """Like :meth:`save`, plus optimizer states, the generator and the counters.
@@ -427,7 +426,7 @@ class HPPOAgent(nn.Module):
             "env_steps": self.env_steps,
             "env_resets": self.env_resets,
         }
-        return _atomic_torch_save(payload, path)
+        return torch_save_atomic(payload, path)
 
     @classmethod
     def load(cls, path: str | Path) -> HPPOAgent:
@@ -851,22 +850,6 @@ def _accumulate_reward_terms(
             mask = terms.get(f"_{key}")
             if mask is None or mask[i]:
                 sums[i][key] = sums[i].get(key, 0.0) + float(values[i])
-
-
-def _atomic_torch_save(payload: dict[str, Any], path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            torch.save(payload, handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def _read_checkpoint(path: str | Path) -> dict[str, Any]:
