@@ -7,6 +7,7 @@ Bad input (a missing file, an out-of-range value, an unknown config key) ends wi
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -321,6 +322,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         png = ex.plot_convergence(args.log_dir / "validation.csv", out)
         print(f"wrote {png} and {out / 'convergence.csv'}")
         return 0
+    if args.name == "report":
+        print(ex.markdown_tables(out), end="")
+        return 0
     if args.name == "case_study":
         config = load_config(None)
         if args.quick:
@@ -476,6 +480,7 @@ def build_parser() -> argparse.ArgumentParser:
             "speed",
             "fading",
             "all",
+            "report",
         ),
     )
     experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
@@ -518,6 +523,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         return args.func(args)
     except (UsageError, ConfigError, ScenarioError, ValueError, FileNotFoundError) as exc:
+        if os.environ.get("RACOOPER_DEBUG"):
+            raise  # developers: the full traceback instead of the one-line message
         print(f"racooper-sumo: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

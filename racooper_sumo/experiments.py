@@ -225,7 +225,12 @@ def confidence_table(path: Path) -> pd.DataFrame:
     from scipy import stats
 
     frame = pd.read_csv(path)
-    metrics = [c for c in frame.columns if c not in ("x", "seed", "method", "episodes")]
+    # A run's own within-run interval is not a metric: the interval here is over seeds.
+    metrics = [
+        c
+        for c in frame.columns
+        if c not in ("x", "seed", "method", "episodes") and not c.endswith("_ci95")
+    ]
     rows = []
     for (x, method), group in frame.groupby(["x", "method"], sort=False):
         row = {"x": x, "method": method, "seeds": len(group)}
@@ -371,3 +376,25 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
     fig.savefig(bev, dpi=110)
     plt.close(fig)
     return [curves, bev]
+
+
+def markdown_tables(out_dir: Path) -> str:
+    """Markdown tables (mean +- 95% CI over seeds) of every ``*_summary.csv`` in ``out_dir``."""
+    parts = []
+    for summary in sorted(out_dir.glob("*_summary.csv")):
+        table = pd.read_csv(summary)
+        name = summary.name.removesuffix("_summary.csv")
+        metrics = [
+            m for m in ("ap50", "ap70", "sum_rate_mbps", "det_loss", "cls_loss") if m in table
+        ]
+        header = ["x", "method", "seeds", *metrics]
+        lines = [f"### {name}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for _, row in table.iterrows():
+            cells = [str(row["x"]), str(row["method"]), str(int(row["seeds"]))]
+            for metric in metrics:
+                scale = 100.0 if metric.startswith("ap") else 1.0
+                value, ci = row[metric], row.get(f"{metric}_ci95", np.nan)
+                cells.append("-" if pd.isna(value) else f"{scale * value:.2f} ± {scale * ci:.2f}")
+            lines.append("| " + " | ".join(cells) + " |")
+        parts.append("\n".join(lines))
+    return "\n\n".join(parts) + "\n"

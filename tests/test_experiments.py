@@ -66,7 +66,13 @@ def test_ray_backend_matches_local_processes(tmp_path):
 def test_confidence_table_is_a_t_interval_over_seeds(tmp_path):
     path = tmp_path / "s.csv"
     pd.DataFrame(
-        {"x": [1, 1, 1], "seed": [0, 1, 2], "method": ["a"] * 3, "ap50": [0.5, 0.6, 0.7]}
+        {
+            "x": [1, 1, 1],
+            "seed": [0, 1, 2],
+            "method": ["a"] * 3,
+            "ap50": [0.5, 0.6, 0.7],
+            "ap50_ci95": [9.0, 9.0, 9.0],  # a run's own interval: not the one over seeds
+        }
     ).to_csv(path, index=False)
     table = ex.confidence_table(path)
     # mean 0.6, s = 0.1, t_{0.975, 2} = 4.302653 -> half-width 4.302653 * 0.1 / sqrt(3)
