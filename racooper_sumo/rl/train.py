@@ -101,7 +101,7 @@ def train_racooper(
 
     random_return = validation_return(val_env, random_policy, len(val_indices), seed=1)
     started = time.perf_counter()
-    target = agent.episodes_done
+    first_episode = target = agent.episodes_done
     while target < episodes:
         target = min(episodes, (agent.episodes_done // val_every + 1) * val_every)
         for stats in train_hppo(agent, train_env, target):
@@ -128,8 +128,8 @@ def train_racooper(
         agent.save(out)
         log(
             f"episodes {agent.episodes_done:>6}  val return {val:8.3f}  "
-            f"(random {random_return:8.3f})  {agent.episodes_done / max(elapsed, 1e-9) * 3600:,.0f}"
-            " episodes/h"
+            f"(random {random_return:8.3f})  "
+            f"{(agent.episodes_done - first_episode) / max(elapsed, 1e-9) * 3600:,.0f} episodes/h"
         )
     writer.close()
     train_env.close()
