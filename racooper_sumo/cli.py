@@ -153,6 +153,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             detector,
             extra_allocators=learned,
             on_episode=lambda _: bar.update(),
+            gap_periods=args.gap_periods,
         )
     summary = summarize(result)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -406,6 +407,12 @@ def build_parser() -> argparse.ArgumentParser:
         "flat_ppo, rsu_alone, all_features (default: all whose weights exist)",
     )
     run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
+    run.add_argument(
+        "--gap-periods",
+        type=int,
+        default=10,
+        help="SUMO periods between evaluated episodes (default 10 = 2 s at 200 ms)",
+    )
     run.add_argument("--flat-policy", type=Path, help="flat PPO policy (default: shipped)")
     run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")

@@ -164,18 +164,24 @@ class FeatureConfig:
 
     Cells are the 2 m cells of the 32 x 32 fusion map that selection works on. A selected cell
     carries the full-resolution block behind it, as Where2comm sends full-resolution features of
-    the regions its confidence map picks: ``positions_per_cell`` = 8 x 8 positions (a V2X-Sim-size
-    0.25 m backbone grid under a 2 m cell) of ``channels`` = 64 float32 values, so
-    C = 64 x 64 = 4096 values, C Q = 131072 bits a cell. With this size a 3 MHz, 200 ms period
-    carries tens of cells per CAV, a fraction of what the RSU wants (the paper's regime); set
+    the regions its confidence map picks: ``positions_per_cell`` = 16 x 16 positions (0.125 m
+    under a 2 m cell) of ``channels`` = 64 float32 values, so C = 16384 values and C Q = 524,288
+    bits a cell. With this size a strong link at 3 MHz carries about a third of a cell per 5 ms
+    step, ten-odd cells a period: a fraction of what the RSU wants (the paper's regime). Set
     ``positions_per_cell = 1`` to send only the coarse 32 x 32 map.
+
+    ``carry_partial_cells``: the part of B_m(t) below a whole cell is kept and added to the next
+    step's budget (a cell may take several steps to send). The paper floors B_m(t) every step
+    (Eq. 6), under which a link carrying less than one cell per step never sends anything; set
+    this False for the literal reading.
     """
 
     grid_cells_x: int = 32
     grid_cells_y: int = 32
     channels: int = 64
-    positions_per_cell: int = 64
+    positions_per_cell: int = 256
     bits_per_value: int = 32
+    carry_partial_cells: bool = True
 
     def __post_init__(self) -> None:
         for name in (

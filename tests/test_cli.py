@@ -54,7 +54,16 @@ def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = pd.read_csv(out / "summary.csv")
     episodes = pd.read_csv(out / "episodes.csv")
-    methods = {"random", "max_rate", "max_features", "rsu_alone", "all_features"}
+    # Default: every baseline, both bounds and the learned methods shipped in the package.
+    methods = {
+        "random",
+        "max_rate",
+        "max_features",
+        "rsu_alone",
+        "all_features",
+        "racooper",
+        "flat_ppo",
+    }
     assert set(summary["method"]) == methods
     columns = {"ap50", "ap70", "sum_rate_mbps", "delivered_cells", "det_loss"}
     assert columns | {"wanted_delivered_fraction"} <= set(summary.columns)

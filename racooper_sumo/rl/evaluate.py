@@ -40,6 +40,9 @@ from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
 BOUNDS = ("rsu_alone", "all_features")
 """Reference methods that need no allocation."""
 
+EPISODE_GAP_PERIODS = 10
+"""SUMO periods run between two evaluated episodes by default (2 s at 200 ms)."""
+
 WANTED_GAIN = 0.1
 """A cell is wanted from a CAV when its gain G_m^1 (Eq. 5) at the period's start is >= this."""
 
@@ -116,8 +119,10 @@ def run_episodes(
     extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
     on_episode: Callable[[int], None] | None = None,
     trace: list[dict] | None = None,
+    gap_periods: int = EPISODE_GAP_PERIODS,
 ) -> RunResult:
-    """Run ``episodes`` live SUMO periods through every method.
+    """Run ``episodes`` live SUMO periods through every method, ``gap_periods`` SUMO periods
+    apart (so that the episodes are not near-copies of one scene).
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
     stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
@@ -149,6 +154,8 @@ def run_episodes(
     with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=sumo_seed) as mob:
         sensors = SceneSensors(mob.scenario, config.perception)
         for episode in range(episodes):
+            for _ in range(gap_periods if episode else 0):
+                mob.step_period()
             snapshot = mob.step_period()
             selection = select_cavs(snapshot, mob.rsu_xy_m, num_links, config.traffic.cav_range_m)
             index = np.where(selection.mask, selection.indices, 0)

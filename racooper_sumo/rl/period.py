@@ -112,6 +112,8 @@ class CollaborativePeriods:
         self.step_index = np.zeros(e, dtype=np.int64)
         self.det_loss = np.zeros(e)
         self.cls_loss = np.zeros(e)
+        self.carry = np.zeros((e, self.num_links))
+        """Part of a cell already sent per link, carried to the next step (carry_partial_cells)."""
         self.initial_gain = torch.zeros(e, m, *cells)
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
@@ -164,6 +166,7 @@ class CollaborativePeriods:
         masked = SelectionState(cav_conf, torch.zeros_like(sent[ids]), encoded.cav_mask)
         self.initial_gain[ids] = gain_map(masked.cav_confidence_masked, request_map(rsu_confidence))
         self.step_index[list(env_ids)] = 0
+        self.carry[list(env_ids)] = 0.0
         self._value = None
 
     # -- what the allocators see -------------------------------------------------------
@@ -225,6 +228,9 @@ class CollaborativePeriods:
             features.bits_per_value,
             axis=1,
         )
+        if features.carry_partial_cells:
+            capacity = capacity + self.carry
+            self.carry = capacity - np.floor(capacity)
         budget = torch.from_numpy(np.floor(capacity))
         out = selection_step(self.selection, budget, self.rsu_confidence)
         self.selection = out.next_state
