@@ -322,12 +322,17 @@ class BatchedRACooperEnv:
         self._start(range(self.num_envs))
         return self.observations(), {}
 
-    def step(self, actions: np.ndarray):
+    def apply(self, actions: np.ndarray):
+        """One step of every env from joint actions [N, 2M] (RBs then powers); padded links
+        stay silent. No autoreset: see `step`."""
         actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs, -1)
         m = self.num_links
         rb, power = actions[:, :m].copy(), actions[:, m:]
         rb[~self.periods.cav_mask.numpy()] = NO_RB
-        result = self.periods.step(rb, power)
+        return self.periods.step(rb, power)
+
+    def step(self, actions: np.ndarray):
+        result = self.apply(actions)
         self.episode_return += result.reward
         self.episode_length += 1
         obs = self.observations()
@@ -386,11 +391,7 @@ class RACooperEnv(gym.Env):
 
     def step(self, action):
         batched = self._batched
-        actions = np.asarray(action, dtype=np.int64).reshape(1, -1)
-        m = batched.num_links
-        rb, power = actions[:, :m].copy(), actions[:, m:]
-        rb[~batched.periods.cav_mask.numpy()] = NO_RB
-        result = batched.periods.step(rb, power)
+        result = batched.apply(np.asarray(action).reshape(1, -1))
         info = {
             "reward_terms": {
                 "rate": float(result.rate_term[0]),
