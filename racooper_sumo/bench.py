@@ -113,36 +113,18 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
     of fusion + heads for 1 and 16 environments batched."""
     import torch
 
-    from racooper_sumo.mobility import SumoMobility, select_cavs
-    from racooper_sumo.perception.detector import encode_batch, frame_sample, load_detector
+    from racooper_sumo.live import LiveScenes
+    from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.perception.selection import max_fusion
-    from racooper_sumo.perception.synthetic import (
-        SceneSensors,
-        frame_points_in_rsu_frame,
-        gt_boxes_rsu_bev,
-    )
 
     detector = load_detector(None, config.perception, config.features)
-    rng = np.random.default_rng(0)
     lidar_s, encode_s = [], []
-    with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=config.seed) as mob:
-        sensors = SceneSensors(mob.scenario, config.perception)
+    with LiveScenes(config, net_path, detector, config.seed, np.random.default_rng(0)) as scenes:
         for _ in range(periods):
-            snapshot = mob.step_period()
-            selection = select_cavs(
-                snapshot, mob.rsu_xy_m, config.channel.num_links, config.traffic.cav_range_m
-            )
-            start = time.perf_counter()
-            frame = sensors.perceive(snapshot, selection, rng)
-            lidar_s.append(time.perf_counter() - start)
-            start = time.perf_counter()
-            gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
-            sample = frame_sample(
-                frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
-            )
-            with torch.no_grad():
-                encoded = encode_batch(detector, [sample])
-            encode_s.append(time.perf_counter() - start)
+            scene = scenes.next(config.timing.period_s)
+            lidar_s.append(scene.lidar_s)
+            encode_s.append(scene.encode_s)
+    encoded = scene.encoded
     figures = {
         "lidar_s_per_period": float(np.median(lidar_s)),
         "features_s_per_period": float(np.median(encode_s)),

@@ -153,7 +153,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             detector,
             extra_allocators=learned,
             on_episode=lambda _: bar.update(),
-            gap_periods=args.gap_periods,
+            gap_s=args.gap_s,
         )
     summary = summarize(result)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -176,6 +176,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             "ap50",
             "ap70",
             "sum_rate_mbps",
+            "episode_return",
             "delivered_cells",
             "wanted_delivered_fraction",
             "det_loss",
@@ -271,8 +272,11 @@ def _cmd_perception_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    from racooper_sumo.rl.hppo import HPPOConfig
     from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY, train_racooper
 
+    if args.entropy_coef < 0:
+        raise ValueError(f"--entropy-coef={args.entropy_coef}: must be >= 0")
     config = _sim_config(args)
     dataset, split, _ = _load_split(args, config)
     if args.algo == "flat_ppo":
@@ -288,6 +292,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             out,
             num_envs=args.envs,
             detector_path=args.weights,
+            entropy_coef=args.entropy_coef,
         )
         print(f"wrote {out}")
         return 0
@@ -307,6 +312,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         args.log_dir,
         num_envs=args.envs,
         val_every=args.val_every,
+        hppo=HPPOConfig(seed=config.seed, entropy_coef=args.entropy_coef, gamma=args.gamma),
         resume=args.resume,
         detector_path=args.weights,
     )
@@ -408,10 +414,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
     run.add_argument(
-        "--gap-periods",
-        type=int,
-        default=10,
-        help="SUMO periods between evaluated episodes (default 10 = 2 s at 200 ms)",
+        "--gap-s",
+        type=_float,
+        default=2.0,
+        help="simulated seconds between evaluated episodes (default 2; whole SUMO steps)",
     )
     run.add_argument("--flat-policy", type=Path, help="flat PPO policy (default: shipped)")
     run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
@@ -472,6 +478,15 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--log-dir", type=Path, default=Path("runs/hppo"), help="logs, state")
     train.add_argument("--resume", action="store_true", help="continue from --log-dir's state")
     train.add_argument("--weights", type=Path, help="detector weights (default: shipped)")
+    train.add_argument(
+        "--entropy-coef",
+        type=_float,
+        default=0.01,
+        help="entropy bonus weight of each actor (0.01); higher keeps exploring longer",
+    )
+    train.add_argument(
+        "--gamma", type=_float, default=0.99, help="HPPO discount factor (0.99), in [0, 1]"
+    )
     train.set_defaults(func=_cmd_train)
 
     experiment = commands.add_parser("experiment", help="run one of the paper's experiments")

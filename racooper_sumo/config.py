@@ -220,7 +220,9 @@ class TrafficConfig:
     ``density_veh_per_h`` is the demand of each approach (vehicles per hour entering on each of
     the four incoming roads), drawn as a Poisson process. ``max_speed_kmh`` caps every vehicle's
     speed (Table I: 0-25 km/h). ``warmup_s`` of simulated time run before the first period so
-    the approaches are populated.
+    the approaches are populated. ``sumo_step_ms`` is SUMO's step length: 0 runs one step per
+    period; a divisor of every period compared (the period sweep uses 10 ms) lets scenes be
+    taken at the same simulated times whatever the period.
     """
 
     density_veh_per_h: float = 600.0
@@ -231,8 +233,14 @@ class TrafficConfig:
     truck_share: float = 0.1
     bus_share: float = 0.05
     cav_range_m: float = 100.0
+    sumo_step_ms: int = 0
 
     def __post_init__(self) -> None:
+        _require(
+            isinstance(self.sumo_step_ms, int) and self.sumo_step_ms >= 0,
+            f"traffic.sumo_step_ms={self.sumo_step_ms!r} must be a whole number of ms >= 0 "
+            "(0: one SUMO step per period)",
+        )
         _require(
             self.density_veh_per_h > 0,
             f"traffic.density_veh_per_h={self.density_veh_per_h} must be > 0 "

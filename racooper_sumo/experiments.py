@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
-from racooper_sumo.config import SimConfig, with_overrides
+from racooper_sumo.config import SimConfig, TrafficConfig, with_overrides
 
 PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
 
@@ -46,6 +46,24 @@ class Experiment(NamedTuple):
 
 def _bandwidth(mhz: float) -> dict:
     return {"channel": {"bandwidth_hz": round(mhz * 1e6)}}
+
+
+PERIOD_SUMO_STEP_MS = 10
+"""SUMO step of the period sweep: divides 100, 150, 180 and 200 ms, so the scenes of every
+period length are taken at the same simulated times."""
+
+REFERENCE_SPEED_KMH = 25.0
+"""The speed at which the default warm-up (`TrafficConfig.warmup_s`) fills the approaches."""
+
+QUICK_WARMUP_SHARE = 0.75
+"""Quick runs warm up for this share of a point's warm-up."""
+
+
+def _speed(kmh: float) -> dict:
+    """Overrides of one speed point: the cap, and a warm-up long enough at that speed for the
+    vehicles to cover the distance they cover in the default warm-up at 25 km/h."""
+    warmup = TrafficConfig().warmup_s * max(1.0, REFERENCE_SPEED_KMH / kmh)
+    return {"traffic": {"max_speed_kmh": float(kmh), "warmup_s": warmup}}
 
 
 def experiments(quick: bool = False) -> dict[str, Experiment]:
@@ -73,9 +91,16 @@ def experiments(quick: bool = False) -> dict[str, Experiment]:
         "period": Experiment(
             "period",
             "period [ms]",
-            [Point(p, {"timing": {"period_ms": p}}) for p in periods],
+            [
+                Point(
+                    p,
+                    {"timing": {"period_ms": p}, "traffic": {"sumo_step_ms": PERIOD_SUMO_STEP_MS}},
+                )
+                for p in periods
+            ],
             ("ap50", "ap70"),
-            "AP versus perception period (paper Fig. 9)",
+            "AP versus perception period (paper Fig. 9); SUMO at 10 ms steps so every period "
+            "length sees the same scenes",
         ),
         "density": Experiment(
             "density",
@@ -87,9 +112,10 @@ def experiments(quick: bool = False) -> dict[str, Experiment]:
         "speed": Experiment(
             "speed",
             "max speed [km/h]",
-            [Point(v, {"traffic": {"max_speed_kmh": float(v)}}) for v in speeds],
+            [Point(v, _speed(v)) for v in speeds],
             ("ap50", "ap70", "sum_rate_mbps"),
-            "AP versus maximum speed (beyond the paper)",
+            "AP versus maximum speed (beyond the paper); the warm-up scales as 1/speed so the "
+            "approaches fill as at 25 km/h",
         ),
         "fading": Experiment(
             "fading",
@@ -122,10 +148,10 @@ def run_point(
     from racooper_sumo.rl.policies import learned_allocators
 
     torch.set_num_threads(1)  # one process per core
-    extra = {"seed": seed}
+    config = with_overrides(SimConfig(), _merge(overrides, {"seed": seed}))
     if quick_warmup:
-        extra["traffic"] = {"warmup_s": 45.0}
-    config = with_overrides(SimConfig(), _merge(overrides, extra))
+        warmup = QUICK_WARMUP_SHARE * config.traffic.warmup_s
+        config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
     detector = load_detector(None, config.perception, config.features)
     learned = learned_allocators()
     chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]

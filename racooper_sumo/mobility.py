@@ -265,9 +265,17 @@ class SumoMobility:
                 f"period_s={period_s!r} must be > 0 and a whole number of milliseconds "
                 "(SUMO's time resolution)"
             )
+        step_ms = traffic.sumo_step_ms or round(period_s * 1e3)
+        if round(period_s * 1e3) % step_ms:
+            raise ValueError(
+                f"traffic.sumo_step_ms={traffic.sumo_step_ms} must divide the period "
+                f"({round(period_s * 1e3)} ms); use 0 for one SUMO step per period"
+            )
         self.scenario: ScenarioInfo = load_scenario(net_path, buildings_path)
         self.traffic = traffic
         self.period_s = float(period_s)
+        self.step_s = step_ms / 1e3
+        """SUMO's step length [s]: the period, or ``traffic.sumo_step_ms`` when set."""
         if isinstance(seed, np.random.SeedSequence):
             seed_sequence = seed
         else:
@@ -275,7 +283,7 @@ class SumoMobility:
         self.seed = seed
         self.sumo_seed = int(seed_sequence.generate_state(1)[0] % (2**31 - 1))
         self.work_dir = Path(work_dir) if work_dir is not None else None
-        self.warmup_steps = int(round(traffic.warmup_s / self.period_s))
+        self.warmup_steps = int(round(traffic.warmup_s / self.step_s))
         self.routes_path: Path | None = None
         self._tmp: tempfile.TemporaryDirectory | None = None
         self._body: dict[str, tuple[float, float, float, str]] = {}
@@ -298,7 +306,7 @@ class SumoMobility:
             "sumo",
             "-n", str(self.scenario.net_path),
             "-r", str(routes_path),
-            "--step-length", f"{self.period_s:.3f}",
+            "--step-length", f"{self.step_s:.3f}",
             "--seed", str(self.sumo_seed),
             "--no-step-log", "true",
             "--no-warnings", "true",
@@ -311,7 +319,7 @@ class SumoMobility:
 
     def start(self) -> SumoMobility:
         """Write the routes, start SUMO and run the warm-up (``traffic.warmup_s`` rounded to
-        whole periods)."""
+        whole SUMO steps)."""
         global _active
         if self._started:
             raise RuntimeError("this SumoMobility is already started; call close() first")
@@ -342,9 +350,21 @@ class SumoMobility:
         return self
 
     def step_period(self) -> VehicleSnapshot:
-        """Advance SUMO by one step (one period) and return the new snapshot."""
+        """Advance SUMO by one period and return the new snapshot."""
+        return self.advance(self.period_s)
+
+    def advance(self, seconds: float) -> VehicleSnapshot:
+        """Advance SUMO by ``seconds`` (a whole number of SUMO steps; 0 stays) and return the
+        snapshot reached."""
         self._require_started()
-        libsumo.simulationStep()
+        steps = round(seconds / self.step_s)
+        if seconds < 0 or abs(steps * self.step_s - seconds) > 1e-9:
+            raise ValueError(
+                f"advance by {seconds!r} s: must be >= 0 and a whole number of SUMO steps "
+                f"of {self.step_s:g} s"
+            )
+        for _ in range(steps):
+            libsumo.simulationStep()
         return self.snapshot()
 
     def snapshot(self) -> VehicleSnapshot:

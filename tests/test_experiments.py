@@ -78,3 +78,31 @@ def test_confidence_table_is_a_t_interval_over_seeds(tmp_path):
     # mean 0.6, s = 0.1, t_{0.975, 2} = 4.302653 -> half-width 4.302653 * 0.1 / sqrt(3)
     assert table.loc[0, "ap50"] == pytest.approx(0.6)
     assert table.loc[0, "ap50_ci95"] == pytest.approx(4.302653 * 0.1 / np.sqrt(3), rel=1e-5)
+
+
+def test_slow_speed_points_warm_up_until_vehicles_reach_the_grid():
+    """At 5 km/h the default 60 s warm-up leaves the junction's grid empty; the speed sweep's
+    warm-up (scaled by 25 km/h / speed) fills it as at 25 km/h."""
+    from racooper_sumo.config import SimConfig, with_overrides
+    from racooper_sumo.mobility import SumoMobility
+
+    points = {p.x: p.overrides for p in ex.experiments()["speed"].points}
+    assert points[25]["traffic"]["warmup_s"] == SimConfig().traffic.warmup_s
+    assert points[5]["traffic"]["warmup_s"] == pytest.approx(5 * SimConfig().traffic.warmup_s)
+    half = SimConfig().perception.grid_half_extent_m
+
+    def vehicles_in_grid(overrides) -> int:
+        config = with_overrides(SimConfig(), overrides)
+        with SumoMobility(BUNDLED_NET, config.traffic, config.timing.period_s, seed=0) as sim:
+            snap = sim.snapshot()
+        inside = (np.abs(snap.x_m) < half) & (np.abs(snap.y_m) < half)
+        return int(inside.sum())
+
+    assert vehicles_in_grid({"traffic": {"max_speed_kmh": 5.0}}) == 0
+    assert vehicles_in_grid(points[5]) >= 4
+
+
+def test_period_points_share_a_sumo_step_dividing_every_period():
+    for point in ex.experiments()["period"].points:
+        step = point.overrides["traffic"]["sumo_step_ms"]
+        assert point.x % step == 0

@@ -251,6 +251,35 @@ def test_warmup_rounds_to_whole_periods(bundled_net):
         assert sim.time_s == pytest.approx(1.0)
 
 
+def test_sub_period_sumo_steps_give_the_same_scenes_for_every_period(bundled_net):
+    """With SUMO at 10 ms steps the period only sets how far `step_period` goes: runs with 150
+    and 200 ms periods reach identical snapshots at the same simulated times."""
+    config = traffic(sumo_step_ms=10)
+    snaps = {}
+    for period_s in (0.15, 0.2):
+        with SumoMobility(bundled_net, config, period_s, seed=3) as sim:
+            assert sim.step_s == pytest.approx(0.01)
+            first = sim.step_period()
+            assert first.time_s == pytest.approx(SHORT_WARMUP_S + period_s)
+            snaps[period_s] = sim.advance(2.0 - period_s)
+    a, b = snaps[0.15], snaps[0.2]
+    assert a.time_s == pytest.approx(SHORT_WARMUP_S + 2.0) == b.time_s
+    assert a.num_vehicles > 0
+    assert a.ids.tolist() == b.ids.tolist()
+    np.testing.assert_array_equal(a.x_m, b.x_m)
+    np.testing.assert_array_equal(a.speed_mps, b.speed_mps)
+
+
+def test_sumo_step_must_divide_the_period_and_advances_whole_steps(bundled_net):
+    with pytest.raises(ValueError, match="sumo_step_ms=30 must divide the period"):
+        SumoMobility(bundled_net, traffic(sumo_step_ms=30), PERIOD_S, seed=0)
+    with SumoMobility(bundled_net, traffic(warmup_s=0.0), PERIOD_S, seed=0) as sim:
+        assert sim.advance(0.0).time_s == 0.0
+        with pytest.raises(ValueError, match="whole number of SUMO steps"):
+            sim.advance(0.3)
+        assert sim.advance(0.4).time_s == pytest.approx(0.4)
+
+
 def test_bad_inputs_are_refused(bundled_net, tmp_path):
     missing = tmp_path / "missing.net.xml"
     with pytest.raises(ScenarioError, match=str(missing)):

@@ -34,6 +34,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
+from racooper_sumo.live import draw_period_channel
 from racooper_sumo.perception.detector import (
     EncodedBatch,
     encode_batch,
@@ -42,7 +43,6 @@ from racooper_sumo.perception.detector import (
 )
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import NO_RB
-from racooper_sumo.rl.evaluate import draw_period_channel
 from racooper_sumo.rl.period import CollaborativePeriods, observation
 from racooper_sumo.scenario import BUNDLED_NET
 
@@ -66,61 +66,37 @@ class _PeriodFrame:
 
 
 class LiveFrames:
-    """Frames from a live SUMO run perceived by the synthetic LiDARs (one SUMO per process)."""
+    """Frames from a live SUMO run perceived by the synthetic LiDARs (one SUMO per process):
+    one period after another."""
 
     def __init__(self, config: SimConfig, net_path: Path, detector, seed_seq) -> None:
-        from racooper_sumo.mobility import SumoMobility
-        from racooper_sumo.perception.synthetic import SceneSensors
+        from racooper_sumo.live import LiveScenes
 
         sumo_seq, lidar_seq = seed_seq.spawn(2)
         self.config = config
-        self.detector = detector
-        self.mobility = SumoMobility(
+        self.scenes = LiveScenes(
+            config,
             net_path,
-            config.traffic,
-            config.timing.period_s,
-            seed=int(sumo_seq.generate_state(1)[0] % (2**31 - 1)),
+            detector,
+            int(sumo_seq.generate_state(1)[0] % (2**31 - 1)),
+            np.random.default_rng(lidar_seq),
         )
-        self.mobility.start()
-        self.sensors = SceneSensors(self.mobility.scenario, config.perception)
-        self.rng = np.random.default_rng(lidar_seq)
 
     def next(self) -> _PeriodFrame:
-        from racooper_sumo.mobility import select_cavs
-        from racooper_sumo.perception.synthetic import frame_points_in_rsu_frame, gt_boxes_rsu_bev
-
-        config = self.config
-        snapshot = self.mobility.step_period()
-        selection = select_cavs(
-            snapshot, self.mobility.rsu_xy_m, config.channel.num_links, config.traffic.cav_range_m
-        )
-        index = np.where(selection.mask, selection.indices, 0)
-
-        def pick(values: np.ndarray) -> np.ndarray:
-            if len(values) == 0:
-                return np.zeros(len(selection.mask))
-            return np.where(selection.mask, values[index], 0.0)
-
-        frame = self.sensors.perceive(snapshot, selection, self.rng)
-        gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
-        sample = frame_sample(
-            frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
-        )
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [sample])
+        scene = self.scenes.next(self.config.timing.period_s)
         return _PeriodFrame(
-            list(selection.ids),
-            pick(snapshot.x_m),
-            pick(snapshot.y_m),
-            pick(snapshot.speed_mps),
-            selection.mask.copy(),
-            encoded,
-            gt,
-            self.mobility.rsu_xy_m,
+            scene.ids,
+            scene.x_m,
+            scene.y_m,
+            scene.speed_mps,
+            scene.mask,
+            scene.encoded,
+            scene.gt_boxes,
+            self.scenes.mobility.rsu_xy_m,
         )
 
     def close(self) -> None:
-        self.mobility.close()
+        self.scenes.close()
 
 
 class RecordedFrames:

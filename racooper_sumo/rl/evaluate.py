@@ -22,47 +22,26 @@ import pandas as pd
 import torch
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.mobility import SumoMobility, select_cavs
-from racooper_sumo.perception.detector import EncodedBatch, encode_batch, frame_sample
+from racooper_sumo.live import LiveScenes, draw_period_channel
+from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.postprocess import detect
-from racooper_sumo.perception.synthetic import (
-    SceneSensors,
-    frame_points_in_rsu_frame,
-    gt_boxes_rsu_bev,
-)
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
 from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
 
+__all__ = ["draw_period_channel", "run_episodes", "summarize"]
+
 BOUNDS = ("rsu_alone", "all_features")
 """Reference methods that need no allocation."""
 
-EPISODE_GAP_PERIODS = 10
-"""SUMO periods run between two evaluated episodes by default (2 s at 200 ms)."""
+EPISODE_GAP_S = 2.0
+"""Simulated seconds between the starts of two evaluated episodes by default."""
 
 WANTED_GAIN = 0.1
 """A cell is wanted from a CAV when its gain G_m^1 (Eq. 5) at the period's start is >= this."""
-
-
-def draw_period_channel(
-    channel: V2IChannel, link_mask: np.ndarray, steps: int, substeps: int
-) -> PeriodChannel:
-    """Advance ``channel`` through one period (after ``begin_period``) and keep every gain."""
-    csi, gains, fading = [], [], []
-    for _ in range(steps):
-        csi.append(channel.gain_lin.copy())
-        fading.append(np.abs(channel.fading) ** 2)
-        gains.append(channel.advance(substeps))
-    return PeriodChannel(
-        csi_gain_lin=np.stack(csi),
-        gain_lin=np.stack(gains),
-        large_scale_gain_db=channel.large_scale_gain_db.copy(),
-        fading_power=np.stack(fading),
-        link_mask=np.asarray(link_mask, dtype=bool).copy(),
-    )
 
 
 def make_allocators(
@@ -119,10 +98,12 @@ def run_episodes(
     extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
     on_episode: Callable[[int], None] | None = None,
     trace: list[dict] | None = None,
-    gap_periods: int = EPISODE_GAP_PERIODS,
+    gap_s: float = EPISODE_GAP_S,
 ) -> RunResult:
-    """Run ``episodes`` live SUMO periods through every method, ``gap_periods`` SUMO periods
-    apart (so that the episodes are not near-copies of one scene).
+    """Run ``episodes`` live SUMO periods through every method, their scenes ``gap_s`` seconds
+    of simulated time apart (so that the episodes are not near-copies of one scene; the first
+    is the snapshot at the end of the warm-up). ``gap_s`` must be a whole number of SUMO steps
+    (`TrafficConfig.sumo_step_ms`, by default the period).
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
     stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
@@ -139,7 +120,6 @@ def run_episodes(
         config.channel, config.timing.substep_s, np.random.default_rng(channel_seq)
     )
     lidar_rng = np.random.default_rng(lidar_seq)
-    num_links = config.channel.num_links
     periods = (
         CollaborativePeriods(
             config, detector, len(allocating), channel.power_levels_w, channel.noise_w
@@ -147,51 +127,26 @@ def run_episodes(
         if allocating
         else None
     )
-    half = config.perception.grid_half_extent_m
     rows: list[dict] = []
     detections: dict[str, list[np.ndarray]] = {name: [] for name in allocators}
     ground_truth: list[np.ndarray] = []
-    with SumoMobility(net_path, config.traffic, config.timing.period_s, seed=sumo_seed) as mob:
-        sensors = SceneSensors(mob.scenario, config.perception)
+    with LiveScenes(config, net_path, detector, sumo_seed, lidar_rng) as scenes:
         for episode in range(episodes):
-            for _ in range(gap_periods if episode else 0):
-                mob.step_period()
-            snapshot = mob.step_period()
-            selection = select_cavs(snapshot, mob.rsu_xy_m, num_links, config.traffic.cav_range_m)
-            index = np.where(selection.mask, selection.indices, 0)
-
-            def pick(values: np.ndarray, index=index, mask=selection.mask) -> np.ndarray:
-                if len(values) == 0:
-                    return np.zeros(len(mask))
-                return np.where(mask, values[index], 0.0)
-
-            channel.begin_period(
-                list(selection.ids),
-                pick(snapshot.x_m),
-                pick(snapshot.y_m),
-                pick(snapshot.speed_mps),
-                mob.rsu_xy_m,
-                selection.mask,
-            )
+            scene = scenes.next(gap_s if episode else 0.0)
+            scenes.begin_period(channel, scene)
             period = draw_period_channel(
                 channel,
-                selection.mask,
+                scene.mask,
                 config.timing.steps_per_period,
                 config.timing.substeps_per_step,
             )
-            frame = sensors.perceive(snapshot, selection, lidar_rng)
-            gt = gt_boxes_rsu_bev(frame, half)
+            encoded, gt, snapshot = scene.encoded, scene.gt_boxes, scene.snapshot
             ground_truth.append(gt)
-            sample = frame_sample(
-                frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
-            )
-            with torch.no_grad():
-                encoded = encode_batch(detector, [sample])
             base = {
                 "episode": episode,
                 "sim_time_s": snapshot.time_s,
                 "num_vehicles": snapshot.num_vehicles,
-                "num_cavs": int(selection.mask.sum()),
+                "num_cavs": int(scene.mask.sum()),
                 "num_gt": len(gt),
             }
             for name, (dets, loss, cls) in _bound_rows(detector, config, encoded, gt).items():
@@ -240,6 +195,8 @@ def _allocate_period(
     done = np.zeros(num, dtype=bool)
     steps_run = np.zeros(num, dtype=np.int64)
     rate_sum = np.zeros(num)
+    episode_return = np.zeros(num)
+    det_drop = np.zeros(num)
     rate_cav = np.zeros((num, num_links))
     cells = np.zeros((num, num_links))
     for _ in range(periods.steps):
@@ -268,6 +225,8 @@ def _allocate_period(
         live = ~done
         steps_run += live
         rate_sum += np.where(live, result.rate_term, 0.0)
+        episode_return += np.where(live, result.reward, 0.0)
+        det_drop += np.where(live, result.det_loss_drop, 0.0)
         rate_cav += np.where(live[:, None], result.rates_bps.mean(axis=1) / 1e6, 0.0)
         cells += result.cells_sent
         done |= result.terminated
@@ -287,6 +246,8 @@ def _allocate_period(
             "steps_run": int(steps_run[env]),
             "terminated": bool(done[env]),
             "sum_rate_mbps": float(rate_sum[env] / run),
+            "episode_return": float(episode_return[env]),
+            "det_loss_drop": float(det_drop[env]),
             "delivered_cells": float(cells[env].sum()),
             "wanted_cells": int(wanted[env]),
             "wanted_delivered": int(delivered[env]),
@@ -314,6 +275,8 @@ def summarize(result: RunResult) -> pd.DataFrame:
             row["sum_rate_mbps_ci95"] = (
                 1.96 * rate.std(ddof=1) / np.sqrt(len(rate)) if len(rate) > 1 else 0.0
             )
+            row["episode_return"] = group["episode_return"].mean()
+            row["det_loss_drop"] = group["det_loss_drop"].mean()
             row["delivered_cells"] = group["delivered_cells"].mean()
             for column in sorted(c for c in group.columns if c.startswith("delivered_cells_cav")):
                 row[column] = group[column].mean()

@@ -83,6 +83,7 @@ def train_flat_ppo(
     num_envs: int = 10,
     detector_path: Path | None = None,
     hidden_sizes: tuple[int, ...] = (500, 250, 125),
+    entropy_coef: float = 0.01,
 ) -> PPO:
     """PPO with the paper's network and learning rate, an update every 10 episodes' steps."""
     env = SB3BatchedEnv(
@@ -99,7 +100,7 @@ def train_flat_ppo(
         n_steps=n_steps,
         batch_size=max(1, (n_steps * num_envs) // 4),
         clip_range=0.2,
-        ent_coef=0.01,
+        ent_coef=entropy_coef,
         policy_kwargs={"net_arch": {"pi": list(hidden_sizes), "vf": list(hidden_sizes)}},
         seed=config.seed,
         device="cpu",
