@@ -322,6 +322,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo import experiments as ex
+    from racooper_sumo.io import write_csv_atomic
 
     _check_net(args.net)
     out = args.out
@@ -332,19 +333,20 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     if args.name == "report":
         print(ex.markdown_tables(out), end="")
         return 0
-    if args.name == "case_study":
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if args.name in ("case_study", "all"):
         config = load_config(None)
         if args.quick:
-            config = with_overrides(config, {"traffic": {"warmup_s": 45.0}})
-        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+            warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
+            config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
         for png in ex.case_study(config, args.net, out, methods):
             print(f"wrote {png}")
-        return 0
+        if args.name == "case_study":
+            return 0
     available = ex.experiments(args.quick)
     names = list(available) if args.name == "all" else [args.name]
     seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     for name in names:
         experiment = available[name]
         path = ex.run_sweep(
@@ -359,11 +361,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             quick_warmup=args.quick,
         )
         table = ex.confidence_table(path)
-        table.to_csv(out / f"{name}_summary.csv", index=False)
+        write_csv_atomic(table, out / f"{name}_summary.csv")
+        write_csv_atomic(ex.paired_table(path), out / f"{name}_paired.csv")
         png = ex.plot_sweep(experiment, table, out / f"{name}.png")
         shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-        print(f"wrote {path}, {out / f'{name}_summary.csv'} and {png}")
+        print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
     return 0
 
 

@@ -270,6 +270,41 @@ def confidence_table(path: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+PAIRED_METRICS = ("ap50", "ap70", "sum_rate_mbps")
+
+
+def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
+    """``reference`` minus every other method, paired by (x, seed): within a seed both saw the
+    same SUMO periods, channel draws and features, so the traffic's seed-to-seed spread cancels.
+    Mean difference and 95% t-interval half-width over the seeds both ran; empty when
+    ``reference`` is not in the sweep."""
+    from scipy import stats
+
+    frame = pd.read_csv(path)
+    metrics = [m for m in PAIRED_METRICS if m in frame]
+    ref = frame[frame["method"] == reference].set_index(["x", "seed"])
+    rows = []
+    for (x, method), group in frame[frame["method"] != reference].groupby(
+        ["x", "method"], sort=False
+    ):
+        row = {"x": x, "method": method, "reference": reference}
+        other = group.set_index(["x", "seed"])
+        common = other.index.intersection(ref.index)
+        row["seeds"] = len(common)
+        if len(common) == 0:
+            continue
+        n = len(common)
+        factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n) if n > 1 else 0.0
+        for metric in metrics:
+            diff = (ref.loc[common, metric] - other.loc[common, metric]).astype(float).dropna()
+            row[metric] = diff.mean() if len(diff) else np.nan
+            row[f"{metric}_ci95"] = factor * diff.std(ddof=1) if len(diff) > 1 else 0.0
+        rows.append(row)
+    columns = ["x", "method", "reference", "seeds"]
+    columns += [c for m in metrics for c in (m, f"{m}_ci95")]
+    return pd.DataFrame(rows, columns=columns)
+
+
 def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
     import matplotlib
 
@@ -405,7 +440,8 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
 
 
 def markdown_tables(out_dir: Path) -> str:
-    """Markdown tables (mean +- 95% CI over seeds) of every ``*_summary.csv`` in ``out_dir``."""
+    """Markdown tables (mean +- 95% CI over seeds) of every ``*_summary.csv`` in ``out_dir``,
+    then the paired differences of every ``*_paired.csv``."""
     parts = []
     for summary in sorted(out_dir.glob("*_summary.csv")):
         table = pd.read_csv(summary)
@@ -421,6 +457,28 @@ def markdown_tables(out_dir: Path) -> str:
                 scale = 100.0 if metric.startswith("ap") else 1.0
                 value, ci = row[metric], row.get(f"{metric}_ci95", np.nan)
                 cells.append("-" if pd.isna(value) else f"{scale * value:.2f} ± {scale * ci:.2f}")
+            lines.append("| " + " | ".join(cells) + " |")
+        parts.append("\n".join(lines))
+    for paired in sorted(out_dir.glob("*_paired.csv")):
+        table = pd.read_csv(paired)
+        if table.empty:
+            continue
+        name = paired.name.removesuffix("_paired.csv")
+        metrics = [m for m in PAIRED_METRICS if m in table]
+        reference = table["reference"].iloc[0]
+        header = ["x", f"{reference} minus", "seeds", *metrics]
+        lines = [
+            f"### {name}: paired differences",
+            "",
+            "| " + " | ".join(header) + " |",
+            "|" + "---|" * len(header),
+        ]
+        for _, row in table.iterrows():
+            cells = [str(row["x"]), str(row["method"]), str(int(row["seeds"]))]
+            for metric in metrics:
+                scale = 100.0 if metric.startswith("ap") else 1.0
+                value, ci = row[metric], row[f"{metric}_ci95"]
+                cells.append("-" if pd.isna(value) else f"{scale * value:+.2f} ± {scale * ci:.2f}")
             lines.append("| " + " | ".join(cells) + " |")
         parts.append("\n".join(lines))
     return "\n\n".join(parts) + "\n"

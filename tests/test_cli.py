@@ -130,3 +130,21 @@ def test_unknown_config_key_is_one_line(tmp_path):
     assert result.returncode == 2
     assert "config.channel.bandwidht_hz: unknown key" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
+    out = tmp_path / "exp"
+    args = ["--quick", "--episodes", "1", "--methods", "racooper,max_rate", "--out", str(out)]
+    result = _cli("experiment", "fading", *args)
+    assert result.returncode == 0, result.stderr
+    for name in ("fading.csv", "fading_summary.csv", "fading_paired.csv", "fading.png"):
+        assert (out / name).is_file(), name
+    rows = pd.read_csv(out / "fading.csv")
+    assert sorted(set(rows["method"])) == ["max_rate", "racooper"]
+    assert sorted(set(rows["x"])) == ["doppler", "iid"]
+    paired = pd.read_csv(out / "fading_paired.csv")
+    assert paired["method"].tolist() == ["max_rate", "max_rate"]
+    report = _cli("experiment", "report", "--out", str(out))
+    assert report.returncode == 0, report.stderr
+    assert "### fading: paired differences" in report.stdout
+    assert "| x | racooper minus | seeds | ap50 | ap70 | sum_rate_mbps |" in report.stdout

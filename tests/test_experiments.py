@@ -106,3 +106,25 @@ def test_period_points_share_a_sumo_step_dividing_every_period():
     for point in ex.experiments()["period"].points:
         step = point.overrides["traffic"]["sumo_step_ms"]
         assert point.x % step == 0
+
+
+def test_paired_table_differences_within_seeds(tmp_path):
+    """racooper minus max_rate per seed: (0.90-0.80, 0.70-0.65, 0.50-0.50) = (0.10, 0.05, 0.00);
+    mean 0.05, s = 0.05, half-width t_{0.975,2} * 0.05 / sqrt(3). A seed only one method ran is
+    left out."""
+    path = tmp_path / "s.csv"
+    pd.DataFrame(
+        {
+            "x": [3.0] * 7,
+            "seed": [0, 1, 2, 0, 1, 2, 3],
+            "method": ["racooper"] * 3 + ["max_rate"] * 4,
+            "ap50": [0.90, 0.70, 0.50, 0.80, 0.65, 0.50, 0.10],
+        }
+    ).to_csv(path, index=False)
+    table = ex.paired_table(path)
+    assert table["method"].tolist() == ["max_rate"]
+    row = table.iloc[0]
+    assert row["seeds"] == 3
+    assert row["ap50"] == pytest.approx(0.05)
+    assert row["ap50_ci95"] == pytest.approx(4.302653 * 0.05 / np.sqrt(3), rel=1e-5)
+    assert ex.paired_table(path, reference="absent").empty
