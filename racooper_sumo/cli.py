@@ -271,13 +271,36 @@ def _cmd_perception_eval(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_train(args: argparse.Namespace) -> int:
+def _hppo_config(args: argparse.Namespace, seed: int):
+    """HPPOConfig from the defaults, ``--entropy-coef`` and every ``--hppo FIELD=VALUE``."""
+    import dataclasses
+
     from racooper_sumo.rl.hppo import HPPOConfig
+
+    fields = {f.name: f for f in dataclasses.fields(HPPOConfig) if f.name != "seed"}
+    values: dict = {"seed": seed, "entropy_coef": args.entropy_coef}
+    for item in args.hppo:
+        name, sep, text = item.partition("=")
+        if not sep or name not in fields:
+            raise ValueError(
+                f"--hppo {item}: expected FIELD=VALUE with FIELD one of {', '.join(fields)}"
+            )
+        default = fields[name].default
+        try:
+            if isinstance(default, tuple):
+                values[name] = tuple(int(v) for v in text.split(","))
+            else:
+                values[name] = type(default)(text)
+        except ValueError:
+            raise ValueError(f"--hppo {item}: {text!r} is not a {type(default).__name__}") from None
+    return HPPOConfig(**values)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
     from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY, train_racooper
 
-    if args.entropy_coef < 0:
-        raise ValueError(f"--entropy-coef={args.entropy_coef}: must be >= 0")
     config = _sim_config(args)
+    hppo = _hppo_config(args, config.seed)
     dataset, split, _ = _load_split(args, config)
     if args.algo == "flat_ppo":
         from racooper_sumo.rl.flat_ppo import train_flat_ppo
@@ -312,7 +335,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         args.log_dir,
         num_envs=args.envs,
         val_every=args.val_every,
-        hppo=HPPOConfig(seed=config.seed, entropy_coef=args.entropy_coef, gamma=args.gamma),
+        hppo=hppo,
         resume=args.resume,
         detector_path=args.weights,
     )
@@ -488,7 +511,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="entropy bonus weight of each actor (0.01); higher keeps exploring longer",
     )
     train.add_argument(
-        "--gamma", type=_float, default=0.99, help="HPPO discount factor (0.99), in [0, 1]"
+        "--hppo",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override an HPPOConfig field, e.g. --hppo gamma=0.9 --hppo update_every_episodes=50",
     )
     train.set_defaults(func=_cmd_train)
 

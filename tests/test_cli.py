@@ -111,6 +111,11 @@ def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
         (["run", "--methods", "max_rate,oracle"], "oracle"),
         (["run", "--speed", "fast"], "--speed"),
         (["scenario", "info", "--net", "nope.xml"], "nope.xml"),
+        (["train", "--data", "nowhere", "--hppo", "gama=0.9"], "--hppo gama=0.9"),
+        (["train", "--data", "nowhere", "--hppo", "gamma=high"], "'high' is not a float"),
+        (["train", "--data", "nowhere", "--hppo", "gamma=2"], "hppo.gamma=2.0"),
+        (["train", "--data", "nowhere", "--entropy-coef", "-1"], "entropy_coef=-1.0"),
+        (["train", "--data", "nowhere"], "nowhere"),
     ],
 )
 def test_bad_input_gives_one_line_and_nonzero_exit(args, fragment, tmp_path):
