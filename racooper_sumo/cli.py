@@ -272,10 +272,10 @@ def _cmd_perception_eval(args: argparse.Namespace) -> int:
 
 
 def _hppo_config(args: argparse.Namespace, seed: int):
-    """HPPOConfig from the defaults, ``--entropy-coef`` and every ``--hppo FIELD=VALUE``."""
+    """HPPOConfig of ``--preset``, then ``--entropy-coef``, then every ``--hppo FIELD=VALUE``."""
     import dataclasses
 
-    from racooper_sumo.rl.hppo import HPPOConfig
+    from racooper_sumo.rl.hppo import HPPOConfig, hppo_preset
 
     fields = {f.name: f for f in dataclasses.fields(HPPOConfig) if f.name != "seed"}
     values: dict = {"seed": seed, "entropy_coef": args.entropy_coef}
@@ -293,7 +293,7 @@ def _hppo_config(args: argparse.Namespace, seed: int):
                 values[name] = type(default)(text)
         except ValueError:
             raise ValueError(f"--hppo {item}: {text!r} is not a {type(default).__name__}") from None
-    return HPPOConfig(**values)
+    return hppo_preset(args.preset, **values)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -350,7 +350,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     _check_net(args.net)
     out = args.out
     if args.name == "convergence":
-        png = ex.plot_convergence(args.log_dir / "validation.csv", out)
+        logs = args.log_dir or [Path("runs/hppo")]
+        png = ex.plot_convergence([d / "validation.csv" for d in logs], out)
         print(f"wrote {png} and {out / 'convergence.csv'}")
         return 0
     if args.name == "report":
@@ -511,6 +512,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="entropy bonus weight of each actor (0.01); higher keeps exploring longer",
     )
     train.add_argument(
+        "--preset",
+        choices=("large_batch", "paper"),
+        default="large_batch",
+        help="HPPO hyper-parameters: large_batch (shipped policy) or paper (Table II as written)",
+    )
+    train.add_argument(
         "--hppo",
         action="append",
         default=[],
@@ -551,7 +558,10 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--backend", choices=("local", "ray"), default="local")
     experiment.add_argument("--out", type=Path, default=Path("results/experiments"))
     experiment.add_argument(
-        "--log-dir", type=Path, default=Path("runs/hppo"), help="training logs (convergence)"
+        "--log-dir",
+        type=Path,
+        action="append",
+        help="training log folder for convergence, repeatable (default runs/hppo)",
     )
     experiment.set_defaults(func=_cmd_experiment)
 

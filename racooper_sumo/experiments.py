@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from racooper_sumo.config import SimConfig, TrafficConfig, with_overrides
+from racooper_sumo.io import write_csv_atomic
 
 PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
 
@@ -344,27 +345,35 @@ def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
     return png
 
 
-def plot_convergence(validation_csv: Path, out_dir: Path) -> Path:
-    """Validation return every 100 episodes with Random as reference (paper Fig. 4)."""
+def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> Path:
+    """Validation return every 100 episodes with Random as reference (paper Fig. 4), one curve
+    per training log (labelled by its log folder's name); ``convergence.csv`` holds them all."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    if not validation_csv.is_file():
-        raise ValueError(
-            f"{validation_csv}: not found; it is written by `racooper-sumo train --log-dir DIR`"
-        )
-    frame = pd.read_csv(validation_csv)
+    if isinstance(validation_csvs, str | Path):
+        validation_csvs = [validation_csvs]
+    frames = []
+    for path in map(Path, validation_csvs):
+        if not path.is_file():
+            raise ValueError(
+                f"{path}: not found; it is written by `racooper-sumo train --log-dir DIR`"
+            )
+        frames.append(pd.read_csv(path).assign(run=path.parent.name))
+    frame = pd.concat(frames, ignore_index=True)
     out_dir.mkdir(parents=True, exist_ok=True)
-    frame.to_csv(out_dir / "convergence.csv", index=False)
+    write_csv_atomic(frame, out_dir / "convergence.csv")
     fig, ax = plt.subplots(figsize=(5, 3.4))
-    ax.plot(frame["episodes"], frame["racooper_return"], label="RACooper (HPPO)")
-    ax.plot(frame["episodes"], frame["random_return"], "--", label="Random")
+    for run, group in frame.groupby("run", sort=False):
+        ax.plot(group["episodes"], group["racooper_return"], label=f"RACooper (HPPO, {run})")
+    first = frames[0]
+    ax.plot(first["episodes"], first["random_return"], "--", label="Random")
     ax.set_xlabel("training episodes")
     ax.set_ylabel("validation return")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     png = out_dir / "convergence.png"
     fig.savefig(png, dpi=110)

@@ -128,3 +128,21 @@ def test_paired_table_differences_within_seeds(tmp_path):
     assert row["ap50"] == pytest.approx(0.05)
     assert row["ap50_ci95"] == pytest.approx(4.302653 * 0.05 / np.sqrt(3), rel=1e-5)
     assert ex.paired_table(path, reference="absent").empty
+
+
+def test_convergence_plots_one_curve_per_training_log(tmp_path):
+    for run, returns in (("paper", [10.0, 70.0]), ("large_batch", [40.0, 75.0])):
+        (tmp_path / run).mkdir()
+        pd.DataFrame(
+            {"episodes": [100, 200], "racooper_return": returns, "random_return": [35.0, 35.0]}
+        ).to_csv(tmp_path / run / "validation.csv", index=False)
+    logs = [tmp_path / "paper" / "validation.csv", tmp_path / "large_batch" / "validation.csv"]
+    png = ex.plot_convergence(logs, tmp_path / "out")
+    assert png.is_file()
+    table = pd.read_csv(tmp_path / "out" / "convergence.csv")
+    assert table.groupby("run")["racooper_return"].last().to_dict() == {
+        "large_batch": 75.0,
+        "paper": 70.0,
+    }
+    with pytest.raises(ValueError, match="missing.*racooper-sumo train --log-dir"):
+        ex.plot_convergence(tmp_path / "missing" / "validation.csv", tmp_path / "out")

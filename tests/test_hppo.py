@@ -396,3 +396,19 @@ def test_config_defaults_follow_table_ii_and_bad_values_are_refused():
         HPPOConfig(hidden_sizes=())
     with pytest.raises(ValueError, match=r"expected \[N, 4\]"):
         new_agent().act(np.zeros(OBS_DIM, np.float32))
+
+
+def test_presets_paper_is_table_ii_and_large_batch_changes_only_its_fields():
+    import dataclasses
+
+    from racooper_sumo.rl.hppo import HPPO_PRESETS, hppo_preset
+
+    assert hppo_preset("paper") == HPPOConfig()
+    large = dataclasses.asdict(hppo_preset("large_batch", seed=3))
+    paper = dataclasses.asdict(HPPOConfig(seed=3))
+    changed = {k for k in large if large[k] != paper[k]}
+    assert changed == set(HPPO_PRESETS["large_batch"])
+    assert hppo_preset("large_batch").update_every_episodes * 40 == 2000  # transitions/update
+    assert hppo_preset("paper", gamma=0.5).gamma == 0.5
+    with pytest.raises(ConfigError, match="unknown; known: paper, large_batch"):
+        hppo_preset("fast")

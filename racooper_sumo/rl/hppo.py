@@ -123,6 +123,32 @@ class HPPOConfig:
             raise ConfigError(f"hppo.seed={self.seed!r} must be a whole number >= 0")
 
 
+HPPO_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "large_batch": {
+        "update_every_episodes": 50,
+        "update_epochs": 10,
+        "num_minibatches": 8,
+        "actor_lr": 3e-4,
+    },
+}
+"""Named HPPOConfig overrides. ``paper``: Table II and Algorithm 1 as written (an update every
+10 episodes, 4 x 4 minibatch passes, actor lr 1e-4); it collapses here to one fixed allocation
+(validation return 76.16 after 4000 episodes). ``large_batch``: an update every 50 episodes
+(2000 transitions), 10 passes over 8 minibatches, actor lr 3e-4; less noisy gradients keep the
+policy exploring longer and reach 78.47 after 4000 episodes. The shipped policy is
+``large_batch`` (docs/results.md, "Convergence")."""
+
+DEFAULT_PRESET = "large_batch"
+
+
+def hppo_preset(name: str, **overrides: Any) -> HPPOConfig:
+    """HPPOConfig of preset ``name`` with ``overrides`` on top."""
+    if name not in HPPO_PRESETS:
+        raise ConfigError(f"HPPO preset {name!r}: unknown; known: {', '.join(HPPO_PRESETS)}")
+    return HPPOConfig(**{**HPPO_PRESETS[name], **overrides})
+
+
 class LevelStats(NamedTuple):
     """What one level's PPO update did, averaged over its minibatches."""
 

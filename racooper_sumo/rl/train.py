@@ -19,7 +19,7 @@ import numpy as np
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.rl.env import BatchedRACooperEnv
-from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig, train_hppo
+from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset, train_hppo
 
 PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
 DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
@@ -70,7 +70,8 @@ def train_racooper(
     detector_path: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> HPPOAgent:
-    """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``)."""
+    """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
+    ``hppo`` defaults to the shipped policy's preset (`rl.hppo.DEFAULT_PRESET`)."""
     from torch.utils.tensorboard import SummaryWriter
 
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -88,7 +89,7 @@ def train_racooper(
         agent = HPPOAgent.from_spaces(
             train_env.single_observation_space,
             train_env.single_action_space,
-            hppo or HPPOConfig(seed=config.seed),
+            hppo or hppo_preset(DEFAULT_PRESET, seed=config.seed),
         )
         for name in ("updates.csv", "validation.csv"):
             (log_dir / name).unlink(missing_ok=True)
