@@ -538,6 +538,7 @@ def build_parser() -> argparse.ArgumentParser:
             "density",
             "speed",
             "fading",
+            "low_bandwidth",
             "all",
             "report",
         ),

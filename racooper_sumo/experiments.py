@@ -70,6 +70,7 @@ def _speed(kmh: float) -> dict:
 def experiments(quick: bool = False) -> dict[str, Experiment]:
     """Every sweep experiment; ``quick`` keeps fewer points (for CI and the notebook)."""
     bandwidths = [2.5, 3.0, 3.5] if quick else [round(2.5 + 0.1 * i, 1) for i in range(11)]
+    low_bandwidths = [0.5, 1.5] if quick else [0.5, 1.0, 1.5, 2.0]
     periods = [100, 200] if quick else [100, 150, 180, 200]
     densities = [300, 900] if quick else [200, 400, 600, 800, 1000]
     speeds = [10, 25] if quick else [5, 10, 15, 20, 25]
@@ -88,6 +89,14 @@ def experiments(quick: bool = False) -> dict[str, Experiment]:
             ("ap50", "ap70", "det_loss", "cls_loss", "sum_rate_mbps"),
             "AP, detection/classification loss and sum rate versus bandwidth, policy trained at "
             "3 MHz (paper Fig. 6-8)",
+        ),
+        "low_bandwidth": Experiment(
+            "low_bandwidth",
+            "bandwidth [MHz]",
+            [Point(b, _bandwidth(b)) for b in low_bandwidths],
+            ("ap50", "ap70", "sum_rate_mbps"),
+            "AP and sum rate below the paper's range, where the CAVs deliver far less than the "
+            "RSU wants (beyond the paper; policy trained at 3 MHz)",
         ),
         "period": Experiment(
             "period",
