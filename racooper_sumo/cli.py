@@ -386,7 +386,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
-        write_csv_atomic(ex.paired_table(path), out / f"{name}_paired.csv")
+        paired = ex.paired_table(path)
+        write_csv_atomic(paired, out / f"{name}_paired.csv")
+        if not paired.empty:
+            ex.plot_paired(experiment, paired, out / f"{name}_paired.png")
         png = ex.plot_sweep(experiment, table, out / f"{name}.png")
         shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))

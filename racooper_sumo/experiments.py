@@ -326,6 +326,8 @@ def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
     categorical = not pd.api.types.is_numeric_dtype(table["x"])
     for ax, metric in zip(axes[0], metrics, strict=True):
         for method, group in table.groupby("method", sort=False):
+            if not categorical:
+                group = group.sort_values("x")
             values = group[metric]
             if values.isna().all():
                 continue
@@ -346,6 +348,51 @@ def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(experiment.description, fontsize=9)
+    fig.tight_layout()
+    tmp = png.with_name(f".{png.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(png)
+    return png
+
+
+def plot_paired(experiment: Experiment, paired: pd.DataFrame, png: Path) -> Path:
+    """RACooper minus every allocating method versus x (AP@0.5, AP@0.7), with the paired 95%
+    t-intervals and a line at 0: where an interval clears 0, the difference is real."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from racooper_sumo.rl.evaluate import BOUNDS
+
+    metrics = [m for m in ("ap50", "ap70") if m in paired]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
+    categorical = not pd.api.types.is_numeric_dtype(paired["x"])
+    shown = paired[~paired["method"].isin(BOUNDS)]
+    reference = paired["reference"].iloc[0] if len(paired) else "racooper"
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        for method, group in shown.groupby("method", sort=False):
+            if not categorical:
+                group = group.sort_values("x")
+            x = np.arange(len(group)) if categorical else group["x"].astype(float)
+            ax.errorbar(
+                x,
+                100 * group[metric],
+                yerr=100 * group[f"{metric}_ci95"],
+                marker="o",
+                capsize=3,
+                label=f"minus {method}",
+            )
+            if categorical:
+                ax.set_xticks(np.arange(len(group)), group["x"])
+        ax.axhline(0.0, color="black", linewidth=0.8)
+        ax.set_xlabel(experiment.x_label)
+        name = metric.replace("ap50", "AP@0.5").replace("ap70", "AP@0.7")
+        ax.set_ylabel(f"{reference} minus method, {name} [points]")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"{experiment.name}: paired over seeds (same periods)", fontsize=9)
     fig.tight_layout()
     tmp = png.with_name(f".{png.stem}.tmp.png")
     fig.savefig(tmp, dpi=110)

@@ -142,7 +142,13 @@ def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
     args = ["--quick", "--episodes", "1", "--methods", "racooper,max_rate", "--out", str(out)]
     result = _cli("experiment", "fading", *args)
     assert result.returncode == 0, result.stderr
-    for name in ("fading.csv", "fading_summary.csv", "fading_paired.csv", "fading.png"):
+    for name in (
+        "fading.csv",
+        "fading_summary.csv",
+        "fading_paired.csv",
+        "fading.png",
+        "fading_paired.png",
+    ):
         assert (out / name).is_file(), name
     rows = pd.read_csv(out / "fading.csv")
     assert sorted(set(rows["method"])) == ["max_rate", "racooper"]
