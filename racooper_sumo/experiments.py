@@ -315,90 +315,94 @@ def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns)
 
 
-def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
+def _errorbar_panels(
+    table: pd.DataFrame,
+    metrics: Sequence[str],
+    x_label: str,
+    y_label: Callable[[str], str],
+    title: str,
+    png: Path,
+    label: Callable[[str], str] = str,
+    zero_line: bool = False,
+) -> Path:
+    """One panel per metric, one errorbar line per method (mean and ``<metric>_ci95``) against
+    x; numeric x sorted, other x as categories in order. Written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    metrics = [m for m in experiment.metrics if m in table]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
     categorical = not pd.api.types.is_numeric_dtype(table["x"])
+    # One colour per method in every panel, also where a method has no value (the bounds'
+    # sum rate): matplotlib's own cycle would shift.
+    colours = {method: f"C{i % 10}" for i, method in enumerate(table["method"].unique())}
     for ax, metric in zip(axes[0], metrics, strict=True):
+        scale = 100.0 if metric.startswith("ap") else 1.0
         for method, group in table.groupby("method", sort=False):
             if not categorical:
                 group = group.sort_values("x")
-            values = group[metric]
-            if values.isna().all():
+            if group[metric].isna().all():
                 continue
             x = np.arange(len(group)) if categorical else group["x"].astype(float)
-            scale = 100.0 if metric.startswith("ap") else 1.0
             ax.errorbar(
                 x,
-                scale * values,
+                scale * group[metric],
                 yerr=scale * group[f"{metric}_ci95"],
                 marker="o",
                 capsize=3,
-                label=method,
+                color=colours[method],
+                label=label(method),
             )
             if categorical:
                 ax.set_xticks(np.arange(len(group)), group["x"])
-        ax.set_xlabel(experiment.x_label)
-        ax.set_ylabel(metric.replace("ap50", "AP@0.5 [%]").replace("ap70", "AP@0.7 [%]"))
+        if zero_line:
+            ax.axhline(0.0, color="black", linewidth=0.8)
+        ax.set_xlabel(x_label)
+        ax.set_ylabel(y_label(metric))
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(experiment.description, fontsize=9)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     tmp = png.with_name(f".{png.stem}.tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
     tmp.replace(png)
     return png
+
+
+def _ap_name(metric: str) -> str:
+    return metric.replace("ap50", "AP@0.5").replace("ap70", "AP@0.7")
+
+
+def plot_sweep(experiment: Experiment, table: pd.DataFrame, png: Path) -> Path:
+    """Every metric of ``experiment`` against x, mean +- 95% t-interval over seeds."""
+    return _errorbar_panels(
+        table,
+        [m for m in experiment.metrics if m in table],
+        experiment.x_label,
+        lambda m: f"{_ap_name(m)} [%]" if m.startswith("ap") else m,
+        experiment.description,
+        png,
+    )
 
 
 def plot_paired(experiment: Experiment, paired: pd.DataFrame, png: Path) -> Path:
     """RACooper minus every allocating method versus x (AP@0.5, AP@0.7), with the paired 95%
     t-intervals and a line at 0: where an interval clears 0, the difference is real."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from racooper_sumo.rl.evaluate import BOUNDS
 
-    metrics = [m for m in ("ap50", "ap70") if m in paired]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)
-    categorical = not pd.api.types.is_numeric_dtype(paired["x"])
-    shown = paired[~paired["method"].isin(BOUNDS)]
     reference = paired["reference"].iloc[0] if len(paired) else "racooper"
-    for ax, metric in zip(axes[0], metrics, strict=True):
-        for method, group in shown.groupby("method", sort=False):
-            if not categorical:
-                group = group.sort_values("x")
-            x = np.arange(len(group)) if categorical else group["x"].astype(float)
-            ax.errorbar(
-                x,
-                100 * group[metric],
-                yerr=100 * group[f"{metric}_ci95"],
-                marker="o",
-                capsize=3,
-                label=f"minus {method}",
-            )
-            if categorical:
-                ax.set_xticks(np.arange(len(group)), group["x"])
-        ax.axhline(0.0, color="black", linewidth=0.8)
-        ax.set_xlabel(experiment.x_label)
-        name = metric.replace("ap50", "AP@0.5").replace("ap70", "AP@0.7")
-        ax.set_ylabel(f"{reference} minus method, {name} [points]")
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"{experiment.name}: paired over seeds (same periods)", fontsize=9)
-    fig.tight_layout()
-    tmp = png.with_name(f".{png.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(png)
-    return png
+    return _errorbar_panels(
+        paired[~paired["method"].isin(BOUNDS)],
+        [m for m in ("ap50", "ap70") if m in paired],
+        experiment.x_label,
+        lambda m: f"{reference} minus method, {_ap_name(m)} [points]",
+        f"{experiment.name}: paired over seeds (same periods)",
+        png,
+        label=lambda method: f"minus {method}",
+        zero_line=True,
+    )
 
 
 def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> Path:
