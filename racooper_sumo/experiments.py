@@ -256,10 +256,22 @@ def run_sweep(
     return path
 
 
-def confidence_table(path: Path) -> pd.DataFrame:
-    """Mean and 95% t-interval half-width over seeds per (x, method) of every metric."""
+def _mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:
+    """Mean of ``values`` (non-numbers dropped) and the 95% t-interval half-width
+    t_{0.975, n-1} s / sqrt(n) over ``n`` seeds; (nan, 0) without values, half-width 0 for one."""
     from scipy import stats
 
+    values = pd.to_numeric(values, errors="coerce").dropna()
+    if len(values) == 0:
+        return np.nan, 0.0
+    if len(values) == 1 or n < 2:
+        return float(values.mean()), 0.0
+    factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n)
+    return float(values.mean()), float(factor * values.std(ddof=1))
+
+
+def confidence_table(path: Path) -> pd.DataFrame:
+    """Mean and 95% t-interval half-width over seeds per (x, method) of every metric."""
     frame = pd.read_csv(path)
     # A run's own within-run interval is not a metric: the interval here is over seeds.
     metrics = [
@@ -270,12 +282,8 @@ def confidence_table(path: Path) -> pd.DataFrame:
     rows = []
     for (x, method), group in frame.groupby(["x", "method"], sort=False):
         row = {"x": x, "method": method, "seeds": len(group)}
-        n = len(group)
-        factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n) if n > 1 else 0.0
         for metric in metrics:
-            values = pd.to_numeric(group[metric], errors="coerce").dropna()
-            row[metric] = values.mean() if len(values) else np.nan
-            row[f"{metric}_ci95"] = factor * values.std(ddof=1) if len(values) > 1 else 0.0
+            row[metric], row[f"{metric}_ci95"] = _mean_ci95(group[metric], len(group))
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -288,8 +296,6 @@ def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
     same SUMO periods, channel draws and features, so the traffic's seed-to-seed spread cancels.
     Mean difference and 95% t-interval half-width over the seeds both ran; empty when
     ``reference`` is not in the sweep."""
-    from scipy import stats
-
     frame = pd.read_csv(path)
     metrics = [m for m in PAIRED_METRICS if m in frame]
     ref = frame[frame["method"] == reference].set_index(["x", "seed"])
@@ -297,22 +303,32 @@ def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
     for (x, method), group in frame[frame["method"] != reference].groupby(
         ["x", "method"], sort=False
     ):
-        row = {"x": x, "method": method, "reference": reference}
         other = group.set_index(["x", "seed"])
         common = other.index.intersection(ref.index)
-        row["seeds"] = len(common)
         if len(common) == 0:
             continue
-        n = len(common)
-        factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n) if n > 1 else 0.0
+        row = {"x": x, "method": method, "reference": reference, "seeds": len(common)}
         for metric in metrics:
-            diff = (ref.loc[common, metric] - other.loc[common, metric]).astype(float).dropna()
-            row[metric] = diff.mean() if len(diff) else np.nan
-            row[f"{metric}_ci95"] = factor * diff.std(ddof=1) if len(diff) > 1 else 0.0
+            diff = ref.loc[common, metric].astype(float) - other.loc[common, metric].astype(float)
+            row[metric], row[f"{metric}_ci95"] = _mean_ci95(diff, len(common))
         rows.append(row)
     columns = ["x", "method", "reference", "seeds"]
     columns += [c for m in metrics for c in (m, f"{m}_ci95")]
     return pd.DataFrame(rows, columns=columns)
+
+
+def _save_figure(fig, png: Path) -> Path:
+    """Write ``fig`` to ``png`` through a temporary file in the same folder, then close it."""
+    import matplotlib.pyplot as plt
+
+    tmp = png.with_name(f".{png.stem}.tmp.png")
+    try:
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(png)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
+    return png
 
 
 def _errorbar_panels(
@@ -364,11 +380,7 @@ def _errorbar_panels(
     axes[0][0].legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    tmp = png.with_name(f".{png.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(png)
-    return png
+    return _save_figure(fig, png)
 
 
 def _ap_name(metric: str) -> str:
@@ -435,10 +447,7 @@ def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> P
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    png = out_dir / "convergence.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return png
+    return _save_figure(fig, out_dir / "convergence.png")
 
 
 def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[str]) -> list[Path]:
@@ -479,9 +488,7 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
     axes[1][0].set_ylabel("remaining value v_m")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    curves = out_dir / "case_study_steps.png"
-    fig.savefig(curves, dpi=110)
-    plt.close(fig)
+    curves = _save_figure(fig, out_dir / "case_study_steps.png")
 
     shown = [m for m in chosen if m in result.detections]
     fig, axes = plt.subplots(1, len(shown), figsize=(3.4 * len(shown), 3.6), squeeze=False)
@@ -502,10 +509,25 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
         ax.tick_params(labelsize=6)
     fig.suptitle("green: ground truth, red: detections, triangle: RSU", fontsize=8)
     fig.tight_layout()
-    bev = out_dir / "case_study_bev.png"
-    fig.savefig(bev, dpi=110)
-    plt.close(fig)
+    bev = _save_figure(fig, out_dir / "case_study_bev.png")
     return [curves, bev]
+
+
+def _markdown_table(
+    title: str, table: pd.DataFrame, method_header: str, metrics: Sequence[str], signed: bool
+) -> str:
+    """A markdown table: x, method, seeds, then ``value ± ci`` per metric (AP in percent)."""
+    header = ["x", method_header, "seeds", *metrics]
+    lines = [f"### {title}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for _, row in table.iterrows():
+        cells = [str(row["x"]), str(row["method"]), str(int(row["seeds"]))]
+        for metric in metrics:
+            scale = 100.0 if metric.startswith("ap") else 1.0
+            value, ci = row[metric], row.get(f"{metric}_ci95", np.nan)
+            sign = "+" if signed else ""
+            cells.append("-" if pd.isna(value) else f"{scale * value:{sign}.2f} ± {scale * ci:.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def markdown_tables(out_dir: Path) -> str:
@@ -514,40 +536,19 @@ def markdown_tables(out_dir: Path) -> str:
     parts = []
     for summary in sorted(out_dir.glob("*_summary.csv")):
         table = pd.read_csv(summary)
-        name = summary.name.removesuffix("_summary.csv")
         metrics = [
             m for m in ("ap50", "ap70", "sum_rate_mbps", "det_loss", "cls_loss") if m in table
         ]
-        header = ["x", "method", "seeds", *metrics]
-        lines = [f"### {name}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-        for _, row in table.iterrows():
-            cells = [str(row["x"]), str(row["method"]), str(int(row["seeds"]))]
-            for metric in metrics:
-                scale = 100.0 if metric.startswith("ap") else 1.0
-                value, ci = row[metric], row.get(f"{metric}_ci95", np.nan)
-                cells.append("-" if pd.isna(value) else f"{scale * value:.2f} ± {scale * ci:.2f}")
-            lines.append("| " + " | ".join(cells) + " |")
-        parts.append("\n".join(lines))
+        name = summary.name.removesuffix("_summary.csv")
+        parts.append(_markdown_table(name, table, "method", metrics, signed=False))
     for paired in sorted(out_dir.glob("*_paired.csv")):
         table = pd.read_csv(paired)
         if table.empty:
             continue
         name = paired.name.removesuffix("_paired.csv")
         metrics = [m for m in PAIRED_METRICS if m in table]
-        reference = table["reference"].iloc[0]
-        header = ["x", f"{reference} minus", "seeds", *metrics]
-        lines = [
-            f"### {name}: paired differences",
-            "",
-            "| " + " | ".join(header) + " |",
-            "|" + "---|" * len(header),
-        ]
-        for _, row in table.iterrows():
-            cells = [str(row["x"]), str(row["method"]), str(int(row["seeds"]))]
-            for metric in metrics:
-                scale = 100.0 if metric.startswith("ap") else 1.0
-                value, ci = row[metric], row[f"{metric}_ci95"]
-                cells.append("-" if pd.isna(value) else f"{scale * value:+.2f} ± {scale * ci:.2f}")
-            lines.append("| " + " | ".join(cells) + " |")
-        parts.append("\n".join(lines))
+        header = f"{table['reference'].iloc[0]} minus"
+        parts.append(
+            _markdown_table(f"{name}: paired differences", table, header, metrics, signed=True)
+        )
     return "\n\n".join(parts) + "\n"
