@@ -32,8 +32,6 @@ from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
 from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
 
-__all__ = ["draw_period_channel", "run_episodes", "summarize"]
-
 BOUNDS = ("rsu_alone", "all_features")
 """Reference methods that need no allocation."""
 
@@ -196,7 +194,7 @@ def _allocate_period(
     steps_run = np.zeros(num, dtype=np.int64)
     rate_sum = np.zeros(num)
     episode_return = np.zeros(num)
-    det_drop = np.zeros(num)
+    start_loss = periods.det_loss.copy()
     rate_cav = np.zeros((num, num_links))
     cells = np.zeros((num, num_links))
     for _ in range(periods.steps):
@@ -226,7 +224,6 @@ def _allocate_period(
         steps_run += live
         rate_sum += np.where(live, result.rate_term, 0.0)
         episode_return += np.where(live, result.reward, 0.0)
-        det_drop += np.where(live, result.det_loss_drop, 0.0)
         rate_cav += np.where(live[:, None], result.rates_bps.mean(axis=1) / 1e6, 0.0)
         cells += result.cells_sent
         done |= result.terminated
@@ -247,7 +244,7 @@ def _allocate_period(
             "terminated": bool(done[env]),
             "sum_rate_mbps": float(rate_sum[env] / run),
             "episode_return": float(episode_return[env]),
-            "det_loss_drop": float(det_drop[env]),
+            "det_loss_drop": float(start_loss[env] - periods.det_loss[env]),
             "delivered_cells": float(cells[env].sum()),
             "wanted_cells": int(wanted[env]),
             "wanted_delivered": int(delivered[env]),
