@@ -412,3 +412,14 @@ def test_presets_paper_is_table_ii_and_large_batch_changes_only_its_fields():
     assert hppo_preset("paper", gamma=0.5).gamma == 0.5
     with pytest.raises(ConfigError, match="unknown; known: paper, large_batch"):
         hppo_preset("fast")
+
+
+def test_cli_presets_are_the_library_presets():
+    """The CLI lists the presets without importing torch at start-up; keep the two in step."""
+    from racooper_sumo.cli import build_parser
+    from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPO_PRESETS
+
+    train = build_parser()._subparsers._group_actions[0].choices["train"]
+    preset = next(a for a in train._actions if a.dest == "preset")
+    assert set(preset.choices) == set(HPPO_PRESETS)
+    assert preset.default == DEFAULT_PRESET
