@@ -206,7 +206,6 @@ def _cmd_record(args: argparse.Namespace) -> int:
             args.frames,
             args.out,
             scene_frames=args.scene_frames,
-            gap_periods=args.gap_periods,
             progress=progress,
         )
     print(f"wrote {args.frames} frames to {out}")
@@ -223,7 +222,7 @@ def _load_split(args: argparse.Namespace, config: SimConfig):
 
 
 def _cmd_perception_train(args: argparse.Namespace) -> int:
-    from racooper_sumo.perception.detector import DEFAULT_WEIGHTS, train_detector
+    from racooper_sumo.perception.detector import DEFAULT_WEIGHTS, train_detector, warm_start
     from racooper_sumo.perception.model import BevDetector
 
     config = load_config(args.config)
@@ -240,6 +239,11 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
     with torch.random.fork_rng():
         torch.manual_seed(config.seed)
         model = BevDetector(config.perception, config.features)
+    if args.init is not None and not args.resume:
+        if not args.init.is_file():
+            raise ValueError(f"--init {args.init}: not found; pass an existing detector file")
+        copied = warm_start(model, args.init)
+        print(f"--init {args.init}: {len(copied)} tensors of matching shape copied")
     out = args.out or DEFAULT_WEIGHTS
     train_detector(
         model,
@@ -357,6 +361,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     if args.name == "report":
         print(ex.markdown_tables(out), end="")
         return 0
+    if args.name == "regime":
+        return _experiment_regime(args, out)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if args.name in ("case_study", "all"):
         config = load_config(None)
@@ -394,6 +400,34 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
+    return 0
+
+
+def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
+    """`experiment regime`: the delivery regime's tables (CSV), figure (PNG) and summary."""
+    from racooper_sumo import experiments as ex
+    from racooper_sumo import regime
+    from racooper_sumo.io import write_csv_atomic
+
+    config = load_config(args.config)
+    if args.weights is not None and not Path(args.weights).is_file():
+        raise ValueError(f"--weights {args.weights}: not found; pass an existing detector file")
+    seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
+    episodes = args.episodes if args.episodes else (3 if args.quick else 60)
+    if args.quick:
+        warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
+        config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+    tables = regime.run_regime(config, args.net, args.weights, seeds, episodes, args.workers)
+    for name, table in tables.items():
+        write_csv_atomic(table, out / f"regime_{name}.csv")
+    png = regime.plot_regime(tables, out / "regime.png")
+    lines = regime.summary_lines(tables)
+    summary = out / "regime_summary.txt"
+    tmp = summary.with_name(f".{summary.name}.tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(summary)
+    print("\n".join(lines))
+    print(f"wrote {png}, {summary} and regime_*.csv in {out}")
     return 0
 
 
@@ -463,9 +497,6 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument(
         "--scene-frames", type=_positive_int, default=100, help="frames per scene (default 100)"
     )
-    record.add_argument(
-        "--gap-periods", type=int, default=25, help="SUMO periods between scenes (default 25)"
-    )
     record.set_defaults(func=_cmd_record)
 
     perception = commands.add_parser("perception", help="train or evaluate the BEV detector")
@@ -486,6 +517,11 @@ def build_parser() -> argparse.ArgumentParser:
             sub.add_argument("--lr", type=_float, default=2e-3, help="peak learning rate")
             sub.add_argument("--out", type=Path, help="weights file (default: the shipped one)")
             sub.add_argument("--resume", action="store_true", help="continue a checkpoint")
+            sub.add_argument(
+                "--init",
+                type=Path,
+                help="start from the tensors of these detector weights whose shapes match",
+            )
         else:
             sub.add_argument("--weights", type=Path, help="weights (default: the shipped ones)")
 
@@ -542,9 +578,16 @@ def build_parser() -> argparse.ArgumentParser:
             "speed",
             "fading",
             "low_bandwidth",
+            "regime",
             "all",
             "report",
         ),
+    )
+    experiment.add_argument(
+        "--config", type=Path, help="TOML file overriding configuration fields (regime only)"
+    )
+    experiment.add_argument(
+        "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
     )
     experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")

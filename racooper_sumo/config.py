@@ -158,17 +158,24 @@ class ChannelConfig:
         return self.noise_power_dbm
 
 
+QUANTISATION_BITS = (32, 16, 8)
+"""Q values with a quantiser (`perception.quantise`): what is charged is what is fused."""
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
-    """Size of what a CAV sends for one BEV cell of the fusion map (Eq. 13: C values of Q bits).
+    """Size of what a CAV sends for one BEV cell (Eq. 13: C values of Q bits), which is what the
+    RSU fuses for it.
 
-    Cells are the 2 m cells of the 32 x 32 fusion map that selection works on. A selected cell
-    carries the full-resolution block behind it, as Where2comm sends full-resolution features of
-    the regions its confidence map picks: ``positions_per_cell`` = 16 x 16 positions (0.125 m
-    under a 2 m cell) of ``channels`` = 64 float32 values, so C = 16384 values and C Q = 524,288
-    bits a cell. With this size a strong link at 3 MHz carries about a third of a cell per 5 ms
-    step, ten-odd cells a period: a fraction of what the RSU wants (the paper's regime). Set
-    ``positions_per_cell = 1`` to send only the coarse 32 x 32 map.
+    Cells are the 2 m cells of the 32 x 32 confidence grid that selection works on (the heads'
+    resolution, V2X-Sim's coperception map size). Fusion runs on a finer map of ``channels``
+    channels, ``positions_per_cell`` positions under each cell (4: a 1 m map, 64 x 64); a cell
+    carries exactly its block of that map, ``values_per_cell`` = 128 x 4 = 512 values of
+    ``bits_per_value`` Q = 32 bits (float32; 16 and 8 quantise what is sent and fused), so
+    C Q = 16,384 bits a cell. The fine map and its width are what the RSU's max fusion reads,
+    position by position and channel by channel (`perception.model`); a test holds the bits
+    charged equal to the bits of the tensor block fused for a cell. The choice of this size
+    from measurements of the regime is in the README ("What a cell costs").
 
     ``carry_partial_cells``: the part of B_m(t) below a whole cell is kept and added to the next
     step's budget (a cell may take several steps to send). The paper floors B_m(t) every step
@@ -178,8 +185,8 @@ class FeatureConfig:
 
     grid_cells_x: int = 32
     grid_cells_y: int = 32
-    channels: int = 64
-    positions_per_cell: int = 256
+    channels: int = 128
+    positions_per_cell: int = 4
     bits_per_value: int = 32
     carry_partial_cells: bool = True
 
@@ -196,6 +203,11 @@ class FeatureConfig:
                 isinstance(value, int) and value >= 1,
                 f"features.{name}={value!r} must be a whole number >= 1",
             )
+        _require(
+            self.bits_per_value in QUANTISATION_BITS,
+            f"features.bits_per_value={self.bits_per_value} must be one of "
+            f"{', '.join(map(str, QUANTISATION_BITS))} (float32, float16 or 8-bit)",
+        )
 
     @property
     def values_per_cell(self) -> int:
@@ -213,6 +225,10 @@ class FeatureConfig:
         return self.grid_cells_x * self.grid_cells_y
 
 
+WARMUP_REFERENCE_KMH = 25.0
+"""Speed cap [km/h] at and above which the warm-up is ``TrafficConfig.warmup_s`` itself."""
+
+
 @dataclass(frozen=True)
 class TrafficConfig:
     """SUMO traffic around the bundled intersection.
@@ -220,19 +236,28 @@ class TrafficConfig:
     ``density_veh_per_h`` is the demand of each approach (vehicles per hour entering on each of
     the four incoming roads), drawn as a Poisson process. ``max_speed_kmh`` caps every vehicle's
     speed (Table I: 0-25 km/h). ``warmup_s`` of simulated time run before the first period so
-    the approaches are populated. ``sumo_step_ms`` is SUMO's step length: 0 runs one step per
-    period; a divisor of every period compared (the period sweep uses 10 ms) lets scenes be
-    taken at the same simulated times whatever the period.
+    the network is in steady traffic, at caps of 25 km/h and above; slower caps warm up longer,
+    ``effective_warmup_s = warmup_s * sqrt(25 km/h / cap)``. Measured (grid vehicle count's
+    60 s mean reaching 95% of its mean over 1000-1500 s, 3 seeds each, 300/600/1200 veh/h):
+    at most 424 s at 25 km/h, 389 s at 15, 387 s at 10 and 513 s at 5 km/h; 450 s scaled so
+    covers every case (1006 s at 5 km/h). The earlier 60 s left the grid at about half its
+    steady count. ``cav_penetration`` is the share of vehicles that are connected and
+    ``cav_rule`` how the M link slots are filled (`mobility.CavSlots`). ``sumo_step_ms`` is
+    SUMO's step length: 0 runs one step per period; a divisor of every period compared (the
+    period sweep uses 10 ms) lets scenes be taken at the same simulated times whatever the
+    period.
     """
 
     density_veh_per_h: float = 600.0
     max_speed_kmh: float = 25.0
-    warmup_s: float = 60.0
+    warmup_s: float = 450.0
     turn_left_share: float = 0.25
     turn_right_share: float = 0.25
     truck_share: float = 0.1
     bus_share: float = 0.05
     cav_range_m: float = 100.0
+    cav_penetration: float = 0.15
+    cav_rule: str = "connected"
     sumo_step_ms: int = 0
 
     def __post_init__(self) -> None:
@@ -263,10 +288,24 @@ class TrafficConfig:
             "traffic.truck_share + traffic.bus_share must be <= 1",
         )
         _require(self.cav_range_m > 0, f"traffic.cav_range_m={self.cav_range_m} must be > 0")
+        _require(
+            0 < self.cav_penetration <= 1,
+            f"traffic.cav_penetration={self.cav_penetration} must be in (0, 1] "
+            "(the share of vehicles that are connected)",
+        )
+        _require(
+            self.cav_rule in ("connected", "nearest"),
+            f"traffic.cav_rule={self.cav_rule!r} must be 'connected' or 'nearest'",
+        )
 
     @property
     def max_speed_mps(self) -> float:
         return self.max_speed_kmh / 3.6
+
+    @property
+    def effective_warmup_s(self) -> float:
+        """Warm-up [s] at this speed cap: ``warmup_s``, longer below 25 km/h (see above)."""
+        return self.warmup_s * max(1.0, WARMUP_REFERENCE_KMH / self.max_speed_kmh) ** 0.5
 
 
 @dataclass(frozen=True)
@@ -293,6 +332,8 @@ class PerceptionConfig:
     lidar_range_m: float = 70.0
     lidar_range_noise_std_m: float = 0.02
     fusion: str = "max"
+    head_channels: int = 64
+    sparse_confidence_threshold: float = 0.0
     score_threshold: float = 0.3
     nms_iou_threshold: float = 0.1
     max_detections: int = 100
@@ -330,6 +371,11 @@ class PerceptionConfig:
         _require(
             self.fusion in ("max", "attention"),
             f"perception.fusion={self.fusion!r} must be 'max' or 'attention'",
+        )
+        _require(
+            0 <= self.sparse_confidence_threshold < 1,
+            f"perception.sparse_confidence_threshold={self.sparse_confidence_threshold} must be "
+            "in [0, 1) (0: a dense confidence map)",
         )
         _require(
             0 <= self.score_threshold < 1,

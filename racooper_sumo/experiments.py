@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
-from racooper_sumo.config import SimConfig, TrafficConfig, with_overrides
+from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.io import write_csv_atomic
 
 PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
@@ -53,18 +53,14 @@ PERIOD_SUMO_STEP_MS = 10
 """SUMO step of the period sweep: divides 100, 150, 180 and 200 ms, so the scenes of every
 period length are taken at the same simulated times."""
 
-REFERENCE_SPEED_KMH = 25.0
-"""The speed at which the default warm-up (`TrafficConfig.warmup_s`) fills the approaches."""
-
 QUICK_WARMUP_SHARE = 0.75
 """Quick runs warm up for this share of a point's warm-up."""
 
 
 def _speed(kmh: float) -> dict:
-    """Overrides of one speed point: the cap, and a warm-up long enough at that speed for the
-    vehicles to cover the distance they cover in the default warm-up at 25 km/h."""
-    warmup = TrafficConfig().warmup_s * max(1.0, REFERENCE_SPEED_KMH / kmh)
-    return {"traffic": {"max_speed_kmh": float(kmh), "warmup_s": warmup}}
+    """Overrides of one speed point: the cap (the warm-up lengthens with it,
+    `TrafficConfig.effective_warmup_s`)."""
+    return {"traffic": {"max_speed_kmh": float(kmh)}}
 
 
 def experiments(quick: bool = False) -> dict[str, Experiment]:

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.mobility import CavSelection, SumoMobility, VehicleSnapshot, select_cavs
+from racooper_sumo.mobility import CavSelection, CavSlots, SumoMobility, VehicleSnapshot
 from racooper_sumo.perception.detector import EncodedBatch, encode_batch, frame_sample
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.synthetic import (
@@ -49,6 +49,8 @@ class LiveScene(NamedTuple):
     """Seconds spent scanning (RSU + CAV LiDARs)."""
     encode_s: float
     """Seconds spent on the BEV inputs and the backbone."""
+    rsu_xy_m: tuple[float, float] = (0.0, 0.0)
+    """The RSU's position [m] (net coordinates)."""
 
 
 class LiveScenes:
@@ -74,15 +76,14 @@ class LiveScenes:
             net_path, config.traffic, config.timing.period_s, seed=sumo_seed
         ).start()
         self.sensors = SceneSensors(self.mobility.scenario, config.perception)
+        self.slots = CavSlots.for_traffic(config.traffic, config.channel.num_links, sumo_seed)
         self.rng = lidar_rng
 
     def next(self, advance_s: float) -> LiveScene:
         """Advance SUMO by ``advance_s`` seconds and perceive the snapshot reached."""
         config = self.config
         snapshot = self.mobility.advance(advance_s)
-        selection = select_cavs(
-            snapshot, self.mobility.rsu_xy_m, config.channel.num_links, config.traffic.cav_range_m
-        )
+        selection = self.slots.update(snapshot, self.mobility.rsu_xy_m)
         index = np.where(selection.mask, selection.indices, 0)
 
         def pick(values: np.ndarray) -> np.ndarray:
@@ -112,6 +113,7 @@ class LiveScenes:
             gt,
             lidar_s,
             time.perf_counter() - start,
+            self.mobility.rsu_xy_m,
         )
 
     def begin_period(self, channel: V2IChannel, scene: LiveScene) -> None:

@@ -16,6 +16,7 @@ itself is a deterministic function of the configuration and the net.
 
 from __future__ import annotations
 
+import hashlib
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -132,6 +133,86 @@ def select_cavs(
     ids = np.full(num_cavs, "", dtype=object)
     ids[: len(chosen)] = snapshot.ids[chosen]
     return CavSelection(indices=indices, mask=mask, ids=ids.astype(str))
+
+
+def connected_share_draw(ids: np.ndarray, seed: int) -> np.ndarray:
+    """A fixed uniform draw in [0, 1) per vehicle id, from (``seed``, id) alone. Shape [N].
+
+    A vehicle is connected (a CAV) when its draw is below the penetration, so it stays connected
+    for its whole trip, whichever periods are looked at, and no global RNG is read.
+    """
+    draws = np.empty(len(ids))
+    for i, vehicle_id in enumerate(ids):
+        digest = hashlib.blake2b(f"{seed}:{vehicle_id}".encode(), digest_size=8).digest()
+        draws[i] = int.from_bytes(digest, "little") / 2.0**64
+    return draws
+
+
+class CavSlots:
+    """The M link slots held by connected vehicles in the RSU's range (V2X-Sim-like CAVs).
+
+    A share ``penetration`` of the vehicles is connected (`connected_share_draw` below it). Each
+    `update`, a slot whose vehicle left the range (or the network) is freed; free slots are then
+    filled by connected vehicles in range that hold no slot, in the order of their draw (a
+    random order independent of where they are, so CAVs are spread over the roads rather than
+    the M nearest the junction), ties by id. A vehicle keeps its slot while it stays in range.
+    Fewer connected vehicles than slots: the rest are padded (index -1, mask False, id "").
+
+    ``rule="nearest"`` gives the earlier rule instead: every vehicle is a candidate and the slots
+    are the M nearest the RSU, re-chosen each period (`select_cavs`).
+    """
+
+    RULES = ("connected", "nearest")
+
+    def __init__(
+        self, num_slots: int, range_m: float, penetration: float, seed: int, rule: str = "connected"
+    ) -> None:
+        if isinstance(num_slots, bool) or not isinstance(num_slots, (int, np.integer)):
+            raise ValueError(f"num_slots={num_slots!r} must be a whole number >= 0")
+        if num_slots < 0:
+            raise ValueError(f"num_slots={num_slots!r} must be a whole number >= 0")
+        if not range_m > 0:
+            raise ValueError(f"range_m={range_m!r} must be > 0 [m]")
+        if not 0 < penetration <= 1:
+            raise ValueError(f"penetration={penetration!r} must be in (0, 1]")
+        if rule not in self.RULES:
+            raise ValueError(f"rule={rule!r} must be one of {', '.join(self.RULES)}")
+        self.num_slots = int(num_slots)
+        self.range_m = float(range_m)
+        self.penetration = float(penetration)
+        self.seed = int(seed)
+        self.rule = rule
+        self.slot_ids: list[str] = [""] * self.num_slots
+        self._draw: dict[str, float] = {}
+
+    @classmethod
+    def for_traffic(cls, traffic: TrafficConfig, num_slots: int, seed: int) -> CavSlots:
+        """The CAV rule of ``traffic`` for one SUMO run (its draws keyed by the run's seed)."""
+        return cls(
+            num_slots, traffic.cav_range_m, traffic.cav_penetration, seed, rule=traffic.cav_rule
+        )
+
+    def update(self, snapshot: VehicleSnapshot, rsu_xy_m: tuple[float, float]) -> CavSelection:
+        """The slots for ``snapshot`` (call once per period, in time order)."""
+        if self.rule == "nearest":
+            return select_cavs(snapshot, rsu_xy_m, self.num_slots, self.range_m)
+        distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
+        in_range = distance_m <= self.range_m
+        new = [v for v in snapshot.ids if v not in self._draw]
+        self._draw.update(zip(new, connected_share_draw(np.array(new), self.seed), strict=True))
+        self._draw = {v: self._draw[v] for v in snapshot.ids}  # forget vehicles that left
+        draw = np.array([self._draw[v] for v in snapshot.ids])
+        candidates = in_range & (draw < self.penetration)
+        position = {v: i for i, v in enumerate(snapshot.ids)}
+        slots = [v if v in position and candidates[position[v]] else "" for v in self.slot_ids]
+        holding = np.isin(snapshot.ids, [v for v in slots if v])
+        free = np.flatnonzero(candidates & ~holding)
+        order = free[np.lexsort((snapshot.ids[free], draw[free]))]
+        newcomers = iter(snapshot.ids[order].tolist())
+        slots = [v or next(newcomers, "") for v in slots]
+        self.slot_ids = slots
+        indices = np.array([position[v] if v else -1 for v in slots], dtype=np.int64)
+        return CavSelection(indices=indices, mask=indices >= 0, ids=np.array(slots, dtype=str))
 
 
 def movement_rates_per_s(
@@ -283,7 +364,7 @@ class SumoMobility:
         self.seed = seed
         self.sumo_seed = int(seed_sequence.generate_state(1)[0] % (2**31 - 1))
         self.work_dir = Path(work_dir) if work_dir is not None else None
-        self.warmup_steps = int(round(traffic.warmup_s / self.step_s))
+        self.warmup_steps = int(round(traffic.effective_warmup_s / self.step_s))
         self.routes_path: Path | None = None
         self._tmp: tempfile.TemporaryDirectory | None = None
         self._body: dict[str, tuple[float, float, float, str]] = {}
@@ -318,8 +399,8 @@ class SumoMobility:
         ]  # fmt: skip
 
     def start(self) -> SumoMobility:
-        """Write the routes, start SUMO and run the warm-up (``traffic.warmup_s`` rounded to
-        whole SUMO steps)."""
+        """Write the routes, start SUMO and run the warm-up (``traffic.effective_warmup_s``
+        rounded to whole SUMO steps)."""
         global _active
         if self._started:
             raise RuntimeError("this SumoMobility is already started; call close() first")

@@ -15,13 +15,13 @@ def bundled_net() -> Path:
 
 @pytest.fixture(scope="session")
 def quick_config():
-    """Default configuration with a 45 s warm-up (vehicles reach the CAVs' 100 m range)."""
+    """Default configuration with a 120 s warm-up (connected vehicles in range in most runs)."""
     import dataclasses
 
     from racooper_sumo.config import SimConfig
 
     config = SimConfig(seed=5)
-    return dataclasses.replace(config, traffic=dataclasses.replace(config.traffic, warmup_s=45.0))
+    return dataclasses.replace(config, traffic=dataclasses.replace(config.traffic, warmup_s=120.0))
 
 
 @pytest.fixture(scope="session")
@@ -30,7 +30,7 @@ def tiny_recording(tmp_path_factory, quick_config) -> Path:
     from racooper_sumo.perception.datasets import record
 
     out = tmp_path_factory.mktemp("recording") / "rec"
-    return record(quick_config, SCENARIO_DIR / "intersection.net.xml", 12, out, 3, 2)
+    return record(quick_config, SCENARIO_DIR / "intersection.net.xml", 12, out, 3)
 
 
 @pytest.fixture(scope="session")

@@ -108,7 +108,7 @@ def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
         (["run", "--bandwidth-mhz", "-1"], "bandwidth_hz"),
         (["run", "--period-ms", "198"], "period_ms=198"),
         (["run", "--episodes", "0"], "--episodes"),
-        (["run", "--methods", "max_rate,oracle"], "oracle"),
+        (["run", "--methods", "max_rate,psychic"], "psychic"),
         (["run", "--speed", "fast"], "--speed"),
         (["scenario", "info", "--net", "nope.xml"], "nope.xml"),
         (["train", "--data", "nowhere", "--hppo", "gama=0.9"], "--hppo gama=0.9"),

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.mobility import SumoMobility, select_cavs
+from racooper_sumo.mobility import CavSlots, SumoMobility
 from racooper_sumo.perception.datasets import (
     RECORDING_FILE,
     DatasetError,
@@ -24,40 +24,36 @@ from racooper_sumo.perception.synthetic import SceneSensors, frame_points_in_rsu
 
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "v2xsim_mini"
 NET = Path(__file__).resolve().parents[1] / "sumo_scenarios/intersection/intersection.net.xml"
-SCENES, SCENE_FRAMES, GAP_PERIODS = 2, 3, 2
-# 45 s of warm-up: vehicles (starting 190 m out at <= 25 km/h) reach the CAV range.
+SCENES, SCENE_FRAMES = 2, 3
+# 120 s of warm-up: connected vehicles are in the CAVs' range in most runs.
 CONFIG = dataclasses.replace(
-    SimConfig(seed=3), traffic=dataclasses.replace(SimConfig().traffic, warmup_s=45.0)
+    SimConfig(seed=3), traffic=dataclasses.replace(SimConfig().traffic, warmup_s=120.0)
 )
 POINT_TOL_M = 1e-5  # float32 rounding of coordinates up to ~100 m
 HALF_EXTENT_M = CONFIG.perception.grid_half_extent_m
 
 
 def record_small(out_dir, seed_config=CONFIG, **kwargs):
-    kwargs = {"scene_frames": SCENE_FRAMES, "gap_periods": GAP_PERIODS, **kwargs}
+    kwargs = {"scene_frames": SCENE_FRAMES, **kwargs}
     return record(seed_config, NET, SCENES * SCENE_FRAMES, out_dir, **kwargs)
 
 
 def live_frames(config):
-    """The recording's frames, made again the way record() documents: SUMO seeded from child 0
-    of SeedSequence(seed), LiDAR noise from child 1, GAP_PERIODS periods between scenes."""
+    """The recording's frames, made again the way record() documents: scene k's SUMO run seeded
+    from child k of child 0 of SeedSequence(seed), its CAVs the connected vehicles holding the
+    link slots, LiDAR noise from child 1."""
     sumo_seq, lidar_seq = np.random.SeedSequence(config.seed).spawn(2)
-    sumo_seed = int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
     rng = np.random.default_rng(lidar_seq)
     frames = []
-    with SumoMobility(NET, config.traffic, config.timing.period_s, seed=sumo_seed) as mobility:
-        sensors = SceneSensors(mobility.scenario, config.perception)
-        for scene in range(SCENES):
-            for _ in range(GAP_PERIODS if scene else 0):
-                mobility.step_period()
+    for scene_seq in sumo_seq.spawn(SCENES):
+        with SumoMobility(NET, config.traffic, config.timing.period_s, seed=scene_seq) as mobility:
+            sensors = SceneSensors(mobility.scenario, config.perception)
+            slots = CavSlots.for_traffic(
+                config.traffic, config.channel.num_links, mobility.sumo_seed
+            )
             for _ in range(SCENE_FRAMES):
                 snapshot = mobility.step_period()
-                selection = select_cavs(
-                    snapshot,
-                    mobility.rsu_xy_m,
-                    config.channel.num_links,
-                    config.traffic.cav_range_m,
-                )
+                selection = slots.update(snapshot, mobility.rsu_xy_m)
                 frames.append(sensors.perceive(snapshot, selection, rng))
     return frames
 
@@ -189,7 +185,10 @@ def test_recording_tables_follow_the_nuscenes_schema(recording):
     assert provenance["config"]["timing"]["period_ms"] == CONFIG.timing.period_ms
     assert provenance["counts"]["scenes"] == SCENES
     assert provenance["counts"]["sweeps"] == len(sample_data)
-    assert provenance["scenes"][1]["first_period"] == SCENE_FRAMES + GAP_PERIODS
+    scene_seqs = np.random.SeedSequence(CONFIG.seed).spawn(2)[0].spawn(SCENES)
+    assert [scene["sumo_seed"] for scene in provenance["scenes"]] == [
+        int(seq.generate_state(1)[0] % (2**31 - 1)) for seq in scene_seqs
+    ]
 
 
 def test_same_seed_same_bytes(recording, tmp_path):

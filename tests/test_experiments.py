@@ -81,14 +81,14 @@ def test_confidence_table_is_a_t_interval_over_seeds(tmp_path):
 
 
 def test_slow_speed_points_warm_up_until_vehicles_reach_the_grid():
-    """At 5 km/h the default 60 s warm-up leaves the junction's grid empty; the speed sweep's
-    warm-up (scaled by 25 km/h / speed) fills it as at 25 km/h."""
+    """At 5 km/h a 25 km/h warm-up leaves the junction's grid near empty; the configured
+    warm-up (lengthened as sqrt(25 km/h / speed)) fills it."""
     from racooper_sumo.config import SimConfig, with_overrides
     from racooper_sumo.mobility import SumoMobility
 
     points = {p.x: p.overrides for p in ex.experiments()["speed"].points}
-    assert points[25]["traffic"]["warmup_s"] == SimConfig().traffic.warmup_s
-    assert points[5]["traffic"]["warmup_s"] == pytest.approx(5 * SimConfig().traffic.warmup_s)
+    slow = with_overrides(SimConfig(), points[5]).traffic
+    assert slow.effective_warmup_s == pytest.approx(SimConfig().traffic.warmup_s * 5**0.5)
     half = SimConfig().perception.grid_half_extent_m
 
     def vehicles_in_grid(overrides) -> int:
@@ -98,7 +98,8 @@ def test_slow_speed_points_warm_up_until_vehicles_reach_the_grid():
         inside = (np.abs(snap.x_m) < half) & (np.abs(snap.y_m) < half)
         return int(inside.sum())
 
-    assert vehicles_in_grid({"traffic": {"max_speed_kmh": 5.0}}) == 0
+    short = {"traffic": {"max_speed_kmh": 5.0, "warmup_s": 60.0 / 5**0.5}}  # 60 s at 5 km/h
+    assert vehicles_in_grid(short) == 0
     assert vehicles_in_grid(points[5]) >= 4
 
 

@@ -89,11 +89,18 @@ def test_fractional_budget_is_floored():
 
 
 def test_ties_go_to_the_lower_cell_index():
-    gain = torch.zeros(1, 1, H, W)
+    gain = torch.full((1, 1, H, W), 0.5)
     mask = top_budget_masks(gain, torch.tensor([[5]]), torch.zeros_like(gain, dtype=torch.bool))
     expected = np.zeros(CELLS, bool)
     expected[:5] = True
     np.testing.assert_array_equal(mask.numpy().ravel(), expected)
+
+
+def test_zero_gain_cells_are_never_sent_whatever_the_budget():
+    gain = torch.rand(E, M, H, W, generator=_generator(14))
+    gain[gain < 0.6] = 0.0
+    mask = top_budget_masks(gain, torch.full((E, M), float("inf")), torch.zeros_like(gain) > 0)
+    np.testing.assert_array_equal(mask.numpy(), (gain > 0).numpy())
 
 
 def test_budget_is_clamped_at_unsent_cells():

@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 import racooper_sumo
 from racooper_sumo.config import SimConfig
-from racooper_sumo.mobility import SumoMobility, select_cavs
+from racooper_sumo.mobility import CavSlots, SumoMobility
 from racooper_sumo.perception.synthetic import (
     POINT_COLUMNS,
     RSU_AGENT_ID,
@@ -911,20 +911,22 @@ def record(
     frames: int,
     out_dir: str | Path,
     scene_frames: int = 100,
-    gap_periods: int = 25,
     progress: Callable[[RecordingProgress], None] | None = None,
     buildings_path: str | Path | None = None,
 ) -> Path:
     """Record ``frames`` periods of SUMO, perceived by the synthetic LiDARs, as a V2X-Sim layout.
 
-    Scenes are ``scene_frames`` consecutive periods (the last may be shorter), with
-    ``gap_periods`` periods of SUMO run between scenes so that they are less correlated. Each
-    period the CAVs are the ``config.channel.num_links`` nearest the RSU within
-    ``config.traffic.cav_range_m`` (`select_cavs`).
+    Scenes are ``scene_frames`` consecutive periods (the last may be shorter), each from its own
+    SUMO run with its own seed, taken after the warm-up (steady traffic,
+    `TrafficConfig.effective_warmup_s`), so that the scenes, and the train / validation / test
+    splits made of them, are independent traffic samples rather than stretches of one run. The
+    CAVs are the connected vehicles holding the ``config.channel.num_links`` link slots
+    (`mobility.CavSlots`): slot k is one vehicle for as long as it stays in range, as V2X-Sim's
+    agent k is.
 
-    Randomness: ``SeedSequence(config.seed)`` spawns two children: the first gives SUMO's seed
-    (as rl/evaluate.py derives it, so a recording's traffic is the live run's of the same seed),
-    the second the LiDAR range noise. The same configuration gives byte-identical files.
+    Randomness: ``SeedSequence(config.seed)`` spawns two children: the first spawns one child
+    per scene, whose state gives that scene's SUMO seed (and the CAV draws), the second gives
+    the LiDAR range noise. The same configuration gives byte-identical files.
 
     A recording is written into a temporary folder beside ``out_dir`` and renamed to
     ``out_dir`` at the end, so an interrupted run leaves nothing under ``out_dir``; an existing,
@@ -933,7 +935,6 @@ def record(
     for name, value, low in (
         ("frames", frames, 1),
         ("scene_frames", scene_frames, 1),
-        ("gap_periods", gap_periods, 0),
     ):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{name}={value!r} must be a whole number >= {low}")
@@ -946,9 +947,11 @@ def record(
     net_path = Path(net_path)
     root = np.random.SeedSequence(config.seed)
     sumo_seq, lidar_seq = root.spawn(2)
-    sumo_seed = int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
     rng = np.random.default_rng(lidar_seq)
     num_scenes = -(-frames // scene_frames)
+    scene_seqs = sumo_seq.spawn(num_scenes)
+    # SUMO's --seed of each scene's run, as SumoMobility derives it from the scene's child.
+    sumo_seeds = [int(child.generate_state(1)[0] % (2**31 - 1)) for child in scene_seqs]
     provenance = {
         "generator": "racooper-sumo",
         "version": racooper_sumo.__version__,
@@ -959,11 +962,10 @@ def record(
         "seed": config.seed,
         "frames": frames,
         "scene_frames": scene_frames,
-        "gap_periods": gap_periods,
         "scenes": [
             {
                 "name": scene_name(s),
-                "first_period": s * (scene_frames + gap_periods),
+                "sumo_seed": sumo_seeds[s],
                 "frames": min(scene_frames, frames - s * scene_frames),
             }
             for s in range(num_scenes)
@@ -977,28 +979,23 @@ def record(
     )
     try:
         writer = RecordingWriter(staging, provenance, location=net_path.stem)
-        with SumoMobility(
-            net_path,
-            config.traffic,
-            config.timing.period_s,
-            seed=sumo_seed,
-            buildings_path=buildings_path,
-        ) as mobility:
-            sensors = SceneSensors(mobility.scenario, config.perception)
-            done = 0
-            for scene_index in range(num_scenes):
-                if scene_index > 0:
-                    for _ in range(gap_periods):
-                        mobility.step_period()
-                scene = scene_name(scene_index)
+        done = 0
+        for scene_index, scene_seq in enumerate(scene_seqs):
+            scene = scene_name(scene_index)
+            with SumoMobility(
+                net_path,
+                config.traffic,
+                config.timing.period_s,
+                seed=scene_seq,
+                buildings_path=buildings_path,
+            ) as mobility:
+                sensors = SceneSensors(mobility.scenario, config.perception)
+                slots = CavSlots.for_traffic(
+                    config.traffic, config.channel.num_links, mobility.sumo_seed
+                )
                 for _ in range(min(scene_frames, frames - done)):
                     snapshot = mobility.step_period()
-                    selection = select_cavs(
-                        snapshot,
-                        mobility.rsu_xy_m,
-                        config.channel.num_links,
-                        config.traffic.cav_range_m,
-                    )
+                    selection = slots.update(snapshot, mobility.rsu_xy_m)
                     writer.add_frame(scene, sensors.perceive(snapshot, selection, rng))
                     done += 1
                     if progress is not None:

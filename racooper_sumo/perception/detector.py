@@ -95,7 +95,7 @@ def encode_batch(model: BevDetector, samples: Sequence[FrameSample]) -> EncodedB
 
 def model_feature_shape(model: BevDetector) -> tuple[int, int, int]:
     features = model.features
-    return (features.channels, features.grid_cells_x, features.grid_cells_y)
+    return (features.values_per_cell, features.grid_cells_x, features.grid_cells_y)
 
 
 def _draw_budgets(rng: np.random.Generator, shape: tuple[int, int], num_cells: int) -> torch.Tensor:
@@ -222,9 +222,18 @@ def load_detector(
         checkpoint = torch.load(path, map_location="cpu", weights_only=False)
         trained_perception = PerceptionConfig(**checkpoint["perception"])
         trained_features = FeatureConfig(**checkpoint["features"])
-    except (KeyError, TypeError, RuntimeError, EOFError) as exc:
+        model = BevDetector(perception or trained_perception, trained_features)
+    except (KeyError, TypeError, RuntimeError, EOFError, ValueError) as exc:
         raise _weights_error(path, f"not a racooper-sumo detector checkpoint ({exc})") from None
-    shape_fields = ("grid_half_extent_m", "z_min_m", "z_max_m", "voxel_xy_m", "voxel_z_m", "fusion")
+    shape_fields = (
+        "grid_half_extent_m",
+        "z_min_m",
+        "z_max_m",
+        "voxel_xy_m",
+        "voxel_z_m",
+        "fusion",
+        "head_channels",
+    )
     if perception is not None:
         for name in shape_fields:
             if getattr(perception, name) != getattr(trained_perception, name):
@@ -234,19 +243,33 @@ def load_detector(
                     f"configured {getattr(perception, name)!r}; retrain or use the trained value",
                 )
     if features is not None:
-        for name in ("grid_cells_x", "grid_cells_y", "channels"):
+        for name in ("grid_cells_x", "grid_cells_y", "channels", "positions_per_cell"):
             if getattr(features, name) != getattr(trained_features, name):
                 raise _weights_error(
                     path,
                     f"trained with features.{name}={getattr(trained_features, name)}, "
                     f"configured {getattr(features, name)}; retrain or use the trained value",
                 )
-    model = BevDetector(perception or trained_perception, trained_features)
-    model.load_state_dict(checkpoint["state_dict"])
+    try:
+        model.load_state_dict(checkpoint["state_dict"])
+    except (KeyError, RuntimeError) as exc:
+        first = str(exc).strip().splitlines()[-1].strip()
+        raise _weights_error(path, f"does not fit this detector ({first}); retrain") from None
     model.eval()
     for parameter in model.parameters():
         parameter.requires_grad_(False)
     return model
+
+
+def warm_start(model: BevDetector, path: str | Path) -> list[str]:
+    """Copy into ``model`` every tensor of the detector checkpoint at ``path`` whose name and
+    shape match (a head start when the architecture changed in part). Returns the names."""
+    checkpoint = torch.load(Path(path), map_location="cpu", weights_only=False)
+    source = checkpoint["state_dict"]
+    target = model.state_dict()
+    copied = [k for k, v in source.items() if k in target and target[k].shape == v.shape]
+    model.load_state_dict({**target, **{k: source[k] for k in copied}})
+    return copied
 
 
 def train_detector(

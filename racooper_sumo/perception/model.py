@@ -1,15 +1,23 @@
 """BEV detector: encoder Gamma_theta (Eq. 1), fusion Gamma_phi (Eq. 9), heads Gamma_c / Gamma_r.
 
 Encoder: V2X-Sim-style occupancy input (one channel per height bin, 0.5 m voxels over the
-64 m x 64 m RSU grid, 128 x 128) reduced by two stride-2 stages to the 32 x 32 fusion map of
-``FeatureConfig.channels`` channels. Its output passes a ReLU, so features are >= 0. The
-occupancy encoder is chosen over PointPillars because it needs no point-wise network and
-trains in minutes on a CPU; V2X-Sim's own benchmark detector uses the same input.
+64 m x 64 m RSU grid, 128 x 128) reduced to a 1 m map of ``FeatureConfig.channels`` (C = 128)
+channels, 64 x 64. Its output passes a ReLU, so features are >= 0. The occupancy encoder is
+chosen over PointPillars because it needs no point-wise network and trains in minutes on a CPU;
+V2X-Sim's own benchmark detector uses the same input.
 
-Heads on a (fused) map: a shared 3x3 trunk, then per cell and anchor (yaw 0 and pi/2, car-sized)
-a classification logit, a 5-value regression (dx, dy, log l, log w, yaw residual) and a 2-way
-direction bin. The confidence map (Eq. 2) is the sigmoid of the classification, max over anchors
-(as in Where2comm).
+Cells: selection works on the 2 m cells of the 32 x 32 confidence grid (the heads' resolution,
+V2X-Sim's coperception map size). A cell carries the s x s positions of the fine map under it
+(``FeatureConfig.positions_per_cell`` = s^2 = 4 at 1 m): the encoder's output is rearranged
+space-to-depth (`torch.nn.functional.pixel_unshuffle`) so that F_m is [C s^2, 32, 32] and one
+cell of F_m is exactly what the CAV sends for it, ``values_per_cell`` = C s^2 = 512 values.
+Fusion reads all of them: the element-wise max runs per fine position and channel.
+
+Heads on a (fused) map: a per-cell 1x1 reduction of the C s^2 values to
+``PerceptionConfig.head_channels`` (64), a shared 3x3 trunk, then per cell and anchor (yaw 0
+and pi/2, car-sized) a classification logit, a 5-value regression (dx, dy, log l, log w, yaw
+residual) and a 2-way direction bin. The confidence map (Eq. 2) is the sigmoid of the
+classification, max over anchors (as in Where2comm).
 
 Fusion: element-wise max over the RSU's features and the cells received from CAVs (F-Cooper,
 the default) or a learned per-cell attention over agents (``perception.fusion = "attention"``).
@@ -77,6 +85,23 @@ class AttentionFusion(nn.Module):
         return (weights * agents.masked_fill(~present[:, :, None], 0.0)).sum(dim=1)
 
 
+def _conv1x1(c_in: int, c_out: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(c_in, c_out, 1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU(inplace=True)
+    )
+
+
+def cell_side(features: FeatureConfig) -> int:
+    """s: fine-map positions along each side of a cell (``positions_per_cell = s^2``)."""
+    side = math.isqrt(features.positions_per_cell)
+    if side * side != features.positions_per_cell or side & (side - 1):
+        raise ValueError(
+            f"features.positions_per_cell={features.positions_per_cell} must be a square of a "
+            "power of two (1, 4 or 16: the fine map at 2, 1 or 0.5 m under a 2 m cell)"
+        )
+    return side
+
+
 class BevDetector(nn.Module):
     """Gamma_theta, Gamma_phi, Gamma_c and Gamma_r on the RSU's BEV grid."""
 
@@ -85,32 +110,50 @@ class BevDetector(nn.Module):
         self.perception = perception
         self.features = features
         channels = features.channels
-        reduction = perception.voxels_xy // features.grid_cells_x
-        if reduction != 4 or features.grid_cells_x != features.grid_cells_y:
+        side = cell_side(features)
+        fine_cells = features.grid_cells_x * side
+        reduction = perception.voxels_xy // fine_cells
+        if (
+            features.grid_cells_x != features.grid_cells_y
+            or reduction * fine_cells != perception.voxels_xy
+            or reduction not in (1, 2, 4)
+        ):
             raise ValueError(
-                f"the encoder reduces the {perception.voxels_xy}-voxel grid by 4 to a square "
-                f"fusion map; got features.grid_cells_x={features.grid_cells_x}, "
-                f"grid_cells_y={features.grid_cells_y} (set voxel_xy_m so the ratio is 4)"
+                f"the encoder reduces the {perception.voxels_xy}-voxel grid by 1, 2 or 4 to a "
+                f"square fine map of grid_cells x s positions; got features.grid_cells_x="
+                f"{features.grid_cells_x}, grid_cells_y={features.grid_cells_y}, "
+                f"positions_per_cell={features.positions_per_cell} (s = {side})"
             )
+        self.cell_side = side
+        stride_1 = 2 if reduction >= 2 else 1
+        stride_2 = 2 if reduction == 4 else 1
+        # The last layer widens per position (1x1): a 3x3 there would cost 9x at the fine map.
         self.encoder = nn.Sequential(
-            _conv(perception.voxels_z, 32, stride=2),
+            _conv(perception.voxels_z, 32, stride=stride_1),
             _conv(32, 32),
-            _conv(32, 64, stride=2),
-            _conv(64, 64),
-            _conv(64, channels),
+            _conv(32, 64, stride=stride_2),
+            _conv1x1(64, channels),
         )
-        self.trunk = nn.Sequential(_conv(channels, channels), _conv(channels, channels))
+        head = perception.head_channels
+        self.reduce = _conv1x1(features.values_per_cell, head)
+        self.trunk = nn.Sequential(_conv(head, head), _conv(head, head))
         anchors = len(ANCHOR_YAWS_RAD)
-        self.cls_head = nn.Conv2d(channels, anchors, 1)
-        self.reg_head = nn.Conv2d(channels, anchors * REG_DIM, 1)
-        self.dir_head = nn.Conv2d(channels, anchors * 2, 1)
+        self.cls_head = nn.Conv2d(head, anchors, 1)
+        self.reg_head = nn.Conv2d(head, anchors * REG_DIM, 1)
+        self.dir_head = nn.Conv2d(head, anchors * 2, 1)
         # Focal-loss prior: start with p(object) = 0.01 so the background does not swamp training.
         nn.init.constant_(self.cls_head.bias, -math.log(99.0))
-        self.attention = AttentionFusion(channels) if perception.fusion == "attention" else None
+        self.attention = (
+            AttentionFusion(features.values_per_cell) if perception.fusion == "attention" else None
+        )
 
     def encode(self, voxels: Tensor) -> Tensor:
-        """F_m = Gamma_theta(chi_m) (Eq. 1). voxels [B, Z, 128, 128] -> [B, C, 32, 32]."""
-        return self.encoder(voxels.float())
+        """F_m = Gamma_theta(chi_m) (Eq. 1), one cell's values along the channel axis.
+
+        voxels [B, Z, 128, 128] -> fine map [B, C, 32 s, 32 s] -> [B, C s^2, 32, 32].
+        """
+        fine = self.encoder(voxels.float())
+        return torch.nn.functional.pixel_unshuffle(fine, self.cell_side)
 
     def fuse(
         self, rsu_features: Tensor, cav_features: Tensor, sent: Tensor, cav_mask: Tensor | None
@@ -121,8 +164,19 @@ class BevDetector(nn.Module):
         return max_fusion(rsu_features, cav_features, sent, cav_mask)
 
     def heads(self, features: Tensor) -> HeadOutput:
-        """Gamma_c and Gamma_r on a BEV map [B, C, X, Y]."""
-        trunk = self.trunk(features)
+        """Gamma_c and Gamma_r on a BEV map [B, C s^2, X, Y]."""
+        return self.heads_on_reduced(self.reduce(features))
+
+    def reduce_cells(self, cells: Tensor) -> Tensor:
+        """The per-cell 1x1 reduction on cells one by one: [N, C s^2] -> [N, head_channels].
+
+        Equal to ``reduce`` on a map, cell by cell (it is a 1x1 convolution), so a caller that
+        fuses incrementally recomputes only the cells that changed (in eval mode)."""
+        return self.reduce(cells[:, :, None, None])[:, :, 0, 0]
+
+    def heads_on_reduced(self, reduced: Tensor) -> HeadOutput:
+        """The heads after the reduction: [B, head_channels, X, Y]."""
+        trunk = self.trunk(reduced)
         batch, _, size_x, size_y = trunk.shape
         anchors = len(ANCHOR_YAWS_RAD)
         return HeadOutput(

@@ -67,10 +67,11 @@ def remaining_value(gain: Tensor) -> Tensor:
 def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor:
     """Cells each CAV uploads this step, ``M_m^t = F_top(G_m^t | floor(B_m^t))``. Paper Eq. (6).
 
-    The top ``floor(B)`` cells of ``G_m^t`` among the cells not sent before: a cell is never
-    sent twice, even when the budget exceeds the number of cells with positive gain (the rest of
-    the budget then goes to unsent zero-gain cells, in cell order). The count is clamped at the
-    number of unsent cells.
+    The top ``floor(B)`` cells of ``G_m^t`` among the cells not sent before and with positive
+    gain: a cell is never sent twice, and a cell of zero gain is never sent (as Where2comm
+    transmits only the cells its sparse confidence map marks; with a dense map every cell's
+    gain is positive). The count is clamped at the number of such cells, so a budget beyond
+    them is left unused.
 
     Ties are broken deterministically by the row-major cell index ``h * W + w``: of equal gains
     the lower index is sent first (a stable descending sort).
@@ -99,17 +100,28 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
 
     flat_gain = gain.reshape(num_envs, num_cavs, height * width)
     flat_sent = sent.reshape(num_envs, num_cavs, height * width)
-    unsent_cells = (~flat_sent).sum(dim=-1)
+    sendable = ~flat_sent & (flat_gain > 0)
     # Clamp before the integer cast so that an infinite budget is safe.
-    count = torch.minimum(budget_cells.to(torch.float64), unsent_cells.to(torch.float64)).long()
+    count = torch.minimum(
+        budget_cells.to(torch.float64), sendable.sum(dim=-1).to(torch.float64)
+    ).long()
 
-    # Sent cells sort last; rank[c] is cell c's position in the descending order.
-    sort_key = flat_gain.masked_fill(flat_sent, float("-inf"))
+    # Cells that cannot be sent sort last; rank[c] is cell c's position in the descending order.
+    sort_key = flat_gain.masked_fill(~sendable, float("-inf"))
     order = torch.sort(sort_key, dim=-1, descending=True, stable=True).indices
     positions = torch.arange(height * width, device=gain.device).expand_as(order)
     rank = torch.empty_like(order).scatter_(-1, order, positions)
-    mask = (rank < count.unsqueeze(-1)) & ~flat_sent
+    mask = (rank < count.unsqueeze(-1)) & sendable
     return mask.reshape(num_envs, num_cavs, height, width)
+
+
+def sparse_confidence(confidence: Tensor, threshold: float) -> Tensor:
+    """Where2comm's sparse confidence map: values below ``threshold`` set to 0. Any shape.
+
+    A CAV's gains (Eq. 5) and value (Eq. 19) are taken from its sparse map, so the value counts
+    only the cells where it sees something, and only those cells are ever sent.
+    """
+    return torch.where(confidence >= threshold, confidence, torch.zeros_like(confidence))
 
 
 def masked_confidence(cav_confidence: Tensor, sent: Tensor) -> Tensor:
@@ -167,6 +179,31 @@ def max_fusion(
     received = (sent & cav_mask[:, :, None, None]).unsqueeze(2)
     candidates = cav_features.masked_fill(~received, float("-inf"))
     return torch.maximum(rsu_features, candidates.amax(dim=1))
+
+
+def scatter_max_cells(fused_cells: Tensor, cav_features: Tensor, new_cells: Tensor) -> Tensor:
+    """Max fusion (Eq. 9) of this step's cells only, into ``fused_cells`` in place.
+
+    Max fusion is monotone: the fused map after a step is the element-wise max of the map
+    before it and the cells received in the step, so only those cells are read, not the
+    [E, M, C, H, W] stack. Equal to `max_fusion` over everything received so far when
+    ``fused_cells`` starts as the RSU's features (a test holds the two equal).
+
+    Args:
+        fused_cells: fused features channel-last, [E, H, W, C], updated in place.
+        cav_features: F_m, [E, M, C, H, W].
+        new_cells: cells received at this step, bool [E, M, H, W].
+
+    Returns:
+        Flat indices ``e H W + h W + w`` of the cells that received something, unique, int64.
+    """
+    num_envs, height, width, channels = fused_cells.shape
+    env, cav, row, col = new_cells.nonzero(as_tuple=True)
+    values = cav_features[env, cav, :, row, col]  # [N, C]
+    flat = (env * height + row) * width + col
+    index = flat[:, None].expand(-1, channels)
+    fused_cells.view(-1, channels).scatter_reduce_(0, index, values, "amax", include_self=True)
+    return torch.unique(flat)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ Baselines (paper Section V-A):
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from functools import lru_cache
 from typing import NamedTuple, Protocol
 
@@ -47,6 +48,11 @@ class AllocationContext(NamedTuple):
     """t - 1: decision steps already taken in this period."""
     num_steps: int = 1
     """T: decision steps in the period."""
+    det_loss_after: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    """Ground-truth look-ahead, for the oracle only: maps joint actions (RB [N, M], power
+    index [N, M]) to L_det (Eq. 16) after this step were each taken, with the step's true
+    sub-step channel; ``inf`` where an action was not evaluated (see `CollaborativePeriods`).
+    None where the environment offers none."""
 
 
 class Allocation(NamedTuple):
@@ -188,10 +194,47 @@ class MaxFeaturesAllocator:
         return Allocation(rb_index=rb_index, power_index=np.full(num_links, max_power))
 
 
+ORACLE_MAX_JOINT_ACTIONS = 4096
+"""The oracle looks at every joint action; beyond this many ((K P)^M) it refuses to run."""
+
+
+class OracleAllocator:
+    """Oracle (beyond the paper; uses the ground truth): each step, the joint action whose step
+    lowers the true L_det (Eq. 16) the most, on the step's true sub-step channel (myopic).
+
+    A yardstick for how much any allocator can win by choosing who sends, not a method an RSU
+    could run: it needs the ground truth and the channel of the coming 5 ms. Among actions of
+    equal loss it takes the one of highest sum rate on the decision-time CSI (so, with nothing
+    left to send, it acts as Max Rate).
+    """
+
+    name = "oracle"
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        if context.det_loss_after is None:
+            raise ValueError(
+                "the oracle needs the ground-truth look-ahead (AllocationContext.det_loss_after); "
+                "run it through CollaborativePeriods (racooper-sumo run --methods oracle)"
+            )
+        rates_bps, rb_index, power_index = joint_rates_bps(context)
+        if len(rb_index) > ORACLE_MAX_JOINT_ACTIONS:
+            raise ValueError(
+                f"the oracle searches every joint action; (K P)^M = {len(rb_index)} exceeds "
+                f"{ORACLE_MAX_JOINT_ACTIONS}; use fewer links, RBs or power levels"
+            )
+        loss = np.asarray(context.det_loss_after(rb_index, power_index), dtype=np.float64)
+        score = np.where(loss <= loss.min(), rates_bps.sum(axis=-1), -np.inf)
+        return _best_joint(context, score, rb_index, power_index)
+
+
 BASELINES: dict[str, type] = {
     RandomAllocator.name: RandomAllocator,
     MaxRateAllocator.name: MaxRateAllocator,
     MaxFeaturesAllocator.name: MaxFeaturesAllocator,
     ValueWeightedMaxRateAllocator.name: ValueWeightedMaxRateAllocator,
+    OracleAllocator.name: OracleAllocator,
 }
 """Baseline allocators by their method name (the ``method`` column of the results)."""

@@ -22,12 +22,13 @@ import pandas as pd
 import torch
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.live import LiveScenes, draw_period_channel
+from racooper_sumo.live import LiveScene, LiveScenes, draw_period_channel
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.postprocess import detect
+from racooper_sumo.perception.quantise import quantise
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
 from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
@@ -80,7 +81,8 @@ def _bound_rows(
     out = {}
     for name, send in (("rsu_alone", False), ("all_features", True)):
         sent = torch.full((1, cavs, *cells), send, dtype=torch.bool)
-        fused = detector.fuse(encoded.rsu_features, encoded.cav_features, sent, encoded.cav_mask)
+        received = quantise(encoded.cav_features, config.features.bits_per_value)
+        fused = detector.fuse(encoded.rsu_features, received, sent, encoded.cav_mask)
         head = detector.heads(fused)
         parts = detection_loss(head, targets, config.perception)
         out[name] = (detect(head, config.perception)[0], float(parts.total[0]), float(parts.cls[0]))
@@ -97,6 +99,7 @@ def run_episodes(
     on_episode: Callable[[int], None] | None = None,
     trace: list[dict] | None = None,
     gap_s: float = EPISODE_GAP_S,
+    on_scene: Callable[[int, LiveScene], None] | None = None,
 ) -> RunResult:
     """Run ``episodes`` live SUMO periods through every method, their scenes ``gap_s`` seconds
     of simulated time apart (so that the episodes are not near-copies of one scene; the first
@@ -105,7 +108,7 @@ def run_episodes(
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
     stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
-    same table.
+    same table. ``on_scene(episode, scene)`` sees each perceived scene before the methods run.
     """
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
@@ -139,6 +142,8 @@ def run_episodes(
                 config.timing.substeps_per_step,
             )
             encoded, gt, snapshot = scene.encoded, scene.gt_boxes, scene.snapshot
+            if on_scene is not None:
+                on_scene(episode, scene)
             ground_truth.append(gt)
             base = {
                 "episode": episode,

@@ -13,6 +13,7 @@ The RL environment, the batched environment and the `run` evaluation all step th
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -24,7 +25,15 @@ from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.model import BevDetector, HeadOutput
 from racooper_sumo.perception.postprocess import detect
-from racooper_sumo.perception.selection import SelectionState, gain_map, request_map, selection_step
+from racooper_sumo.perception.quantise import quantise
+from racooper_sumo.perception.selection import (
+    SelectionState,
+    gain_map,
+    request_map,
+    scatter_max_cells,
+    selection_step,
+    sparse_confidence,
+)
 from racooper_sumo.phy.features import features_per_step
 from racooper_sumo.phy.rates import link_rates_bps
 from racooper_sumo.rl.allocators import AllocationContext
@@ -32,6 +41,8 @@ from racooper_sumo.rl.allocators import AllocationContext
 ALPHA_CENTRE_DB = -75.0
 ALPHA_SCALE_DB = 15.0
 FADING_SCALE_DB = 10.0
+ORACLE_CHUNK = 64
+"""Candidate fused maps the oracle's look-ahead runs through the heads at once."""
 PADDED_ALPHA = -1.0
 """Observation normalisation: alpha_m as (alpha_dB + 75) / 15 (about -1..1 over 25-150 m),
 |h|^2 as 10 log10 |h|^2 / 10; a padded link's alpha reads PADDED_ALPHA and its fading 0."""
@@ -95,7 +106,7 @@ class CollaborativePeriods:
         self.num_links = channel.num_links
         self.num_rbs = channel.num_rbs
         cells = (config.features.grid_cells_x, config.features.grid_cells_y)
-        c = config.features.channels
+        c = config.features.values_per_cell
         e, m = num_envs, self.num_links
         self.rsu_features = torch.zeros(e, c, *cells)
         self.cav_features = torch.zeros(e, m, c, *cells)
@@ -106,6 +117,10 @@ class CollaborativePeriods:
             cav_mask=self.cav_mask.clone(),
         )
         self.rsu_confidence = torch.zeros(e, *cells)
+        self.fused_cells = torch.zeros(e, *cells, c)
+        """F_fused^t channel-last [E, H, W, C'], updated cell by cell (max fusion)."""
+        self.reduced_cells = torch.zeros(e, *cells, config.perception.head_channels)
+        """The heads' 1x1 reduction of ``fused_cells``, kept in step with it."""
         self.targets = encode_targets([np.zeros((0, 5))] * e, config.perception, config.features)
         self.gt_boxes: list[np.ndarray] = [np.zeros((0, 5))] * e
         self.channels: list[PeriodChannel | None] = [None] * e
@@ -139,12 +154,13 @@ class CollaborativePeriods:
             self.channels[env] = channels[row]
             self.gt_boxes[env] = np.asarray(gt_boxes[row], dtype=np.float64).reshape(-1, 5)
         self.rsu_features[ids] = encoded.rsu_features
-        self.cav_features[ids] = encoded.cav_features
+        self.cav_features[ids] = quantise(encoded.cav_features, self.config.features.bits_per_value)
         self.cav_mask[ids] = encoded.cav_mask
         batch, cavs = encoded.cav_mask.shape
         cav_conf = self.detector.confidence(encoded.cav_features.flatten(0, 1)).view(
             batch, cavs, *self.rsu_confidence.shape[-2:]
         )
+        cav_conf = sparse_confidence(cav_conf, self.config.perception.sparse_confidence_threshold)
         sent = self.selection.sent.clone()
         sent[ids] = False
         confidence = self.selection.cav_confidence.clone()
@@ -152,7 +168,10 @@ class CollaborativePeriods:
         self.selection = SelectionState(
             cav_confidence=confidence, sent=sent, cav_mask=self.cav_mask.clone()
         )
-        head = self.detector.heads(encoded.rsu_features)
+        reduced = self.detector.reduce(encoded.rsu_features)
+        self.fused_cells[ids] = encoded.rsu_features.permute(0, 2, 3, 1)
+        self.reduced_cells[ids] = reduced.permute(0, 2, 3, 1)
+        head = self.detector.heads_on_reduced(reduced)
         rsu_confidence = self.detector.confidence_from(head)
         self.rsu_confidence[ids] = rsu_confidence
         targets = encode_targets(
@@ -197,9 +216,110 @@ class CollaborativePeriods:
                     rb_bandwidth_hz=self.config.channel.rb_bandwidth_hz,
                     step_index=step,
                     num_steps=self.steps,
+                    det_loss_after=functools.partial(self.det_loss_after, env),
                 )
             )
         return contexts
+
+    @torch.no_grad()
+    def det_loss_after(self, env: int, rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
+        """L_det of ``env`` after its current step, were each joint action taken. [N].
+
+        The ground-truth look-ahead of the oracle: each action's rates on the step's true
+        sub-step gains give its budgets (Eq. 12-14, with the carried partial cell), capped at
+        the cells each link still has to send; only the distinct budget vectors that no other
+        sends at least as much on every link (the Pareto-maximal ones) are run through
+        selection, fusion, heads and the loss (Eq. 4-9, 3, 16). Every other action gets
+        ``inf``: it sends no more anywhere than some evaluated one, and with max fusion more
+        cells of the top gain rarely raise the loss, so the search keeps the best action in
+        practice while evaluating tens of maps instead of (K P)^M.
+        """
+        rb_index = np.asarray(rb_index, dtype=np.int64)
+        power_index = np.asarray(power_index, dtype=np.int64)
+        channel = self.channels[env]
+        step = min(int(self.step_index[env]), self.steps - 1)
+        rates = link_rates_bps(
+            channel.gain_lin[step][None],
+            rb_index[:, None],
+            self.power_levels_w[power_index][:, None],
+            self.noise_w,
+            self.config.channel.rb_bandwidth_hz,
+        )  # [N, Ts, M]
+        budget = np.floor(self._capacity(rates, axis=1) + self.carry[env])
+        state = self.selection
+        gain = gain_map(
+            state.cav_confidence_masked[env : env + 1],
+            request_map(self.rsu_confidence[env : env + 1]),
+        )[0]
+        sendable = ((gain > 0) & ~state.sent[env]).flatten(1).sum(dim=1).numpy()
+        budget = np.minimum(budget, sendable)
+        vectors, inverse = np.unique(budget, axis=0, return_inverse=True)
+        covers = (vectors[:, None, :] >= vectors[None, :, :]).all(axis=-1)
+        dominated = covers.sum(axis=0) > 1  # another vector is >= it everywhere
+        keep = np.flatnonzero(~dominated)
+        losses = np.full(len(vectors), np.inf)
+        for chunk in np.array_split(keep, max(1, -(-len(keep) // ORACLE_CHUNK))):
+            n = len(chunk)
+            candidates = SelectionState(
+                cav_confidence=state.cav_confidence[env].expand(n, *state.cav_confidence.shape[1:]),
+                sent=state.sent[env].expand(n, *state.sent.shape[1:]),
+                cav_mask=state.cav_mask[env].expand(n, -1),
+            )
+            out = selection_step(
+                candidates,
+                torch.from_numpy(vectors[chunk]),
+                self.rsu_confidence[env].expand(n, *self.rsu_confidence.shape[1:]),
+            )
+            head = self._fuse_and_detect(
+                self.rsu_features[env].expand(n, *self.rsu_features.shape[1:]),
+                self.cav_features[env].expand(n, *self.cav_features.shape[1:]),
+                self.cav_mask[env].expand(n, -1),
+                self.fused_cells[env].repeat(n, 1, 1, 1),
+                self.reduced_cells[env].repeat(n, 1, 1, 1),
+                out.mask,
+                out.sent,
+            )
+            targets = type(self.targets)(*(field[[env] * n] for field in self.targets))
+            parts = detection_loss(head, targets, self.config.perception)
+            losses[chunk] = parts.total.numpy()
+        return losses[inverse.reshape(-1)]
+
+    def _fuse_and_detect(
+        self,
+        rsu_features: torch.Tensor,
+        cav_features: torch.Tensor,
+        cav_mask: torch.Tensor,
+        fused_cells: torch.Tensor,
+        reduced_cells: torch.Tensor,
+        new_cells: torch.Tensor,
+        sent: torch.Tensor,
+    ) -> HeadOutput:
+        """Fuse this step's cells (Eq. 8-9) and run the heads, for a batch of B maps.
+
+        ``fused_cells`` [B, H, W, C'] and ``reduced_cells`` [B, H, W, head_channels] are
+        updated in place. Max fusion touches only the cells received (`scatter_max_cells`) and
+        the 1x1 reduction only those cells; a learned attention fusion recomputes the map from
+        everything received (``sent``)."""
+        detector = self.detector
+        if detector.attention is not None:
+            return detector.heads(detector.fuse(rsu_features, cav_features, sent, cav_mask))
+        changed = scatter_max_cells(fused_cells, cav_features, new_cells)
+        if len(changed):
+            flat_reduced = reduced_cells.view(-1, reduced_cells.shape[-1])
+            flat_fused = fused_cells.view(-1, fused_cells.shape[-1])
+            flat_reduced[changed] = detector.reduce_cells(flat_fused[changed])
+        return detector.heads_on_reduced(reduced_cells.permute(0, 3, 1, 2))
+
+    def _capacity(self, rates_bps: np.ndarray, axis: int) -> np.ndarray:
+        """B_m(t) [cells, not floored] of per-sub-step rates (Eq. 13-14)."""
+        features = self.config.features
+        return features_per_step(
+            rates_bps,
+            self.config.timing.substep_s,
+            features.values_per_cell,
+            features.bits_per_value,
+            axis=axis,
+        )
 
     # -- one decision step -----------------------------------------------------------
     @torch.no_grad()
@@ -221,23 +341,22 @@ class CollaborativePeriods:
             self.config.channel.rb_bandwidth_hz,
         )  # [E, Ts, M]
         features = self.config.features
-        capacity = features_per_step(
-            rates,
-            self.config.timing.substep_s,
-            features.values_per_cell,
-            features.bits_per_value,
-            axis=1,
-        )
+        capacity = self._capacity(rates, axis=1)
         if features.carry_partial_cells:
             capacity = capacity + self.carry
             self.carry = capacity - np.floor(capacity)
         budget = torch.from_numpy(np.floor(capacity))
         out = selection_step(self.selection, budget, self.rsu_confidence)
         self.selection = out.next_state
-        fused = self.detector.fuse(
-            self.rsu_features, self.cav_features, self.selection.sent, self.cav_mask
+        head = self._fuse_and_detect(
+            self.rsu_features,
+            self.cav_features,
+            self.cav_mask,
+            self.fused_cells,
+            self.reduced_cells,
+            out.mask,
+            out.sent,
         )
-        head = self.detector.heads(fused)
         self.last_head = head
         self.rsu_confidence = self.detector.confidence_from(head)
         parts = detection_loss(head, self.targets, self.config.perception)

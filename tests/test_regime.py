@@ -1,0 +1,301 @@
+"""The delivery regime: what a cell costs is what is fused, the CAV rule, sparse value, the
+incremental fusion, quantisation and the oracle's choice, each against an independent
+computation."""
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from racooper_sumo.config import ConfigError, SimConfig, TrafficConfig, with_overrides
+from racooper_sumo.mobility import CavSlots, VehicleSnapshot, connected_share_draw
+from racooper_sumo.perception.detector import EncodedBatch
+from racooper_sumo.perception.model import BevDetector
+from racooper_sumo.perception.quantise import quantise
+from racooper_sumo.perception.selection import (
+    max_fusion,
+    scatter_max_cells,
+    sparse_confidence,
+    top_budget_masks,
+)
+from racooper_sumo.phy.features import features_per_step
+from racooper_sumo.rl.allocators import AllocationContext, OracleAllocator, joint_actions
+from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
+
+ATOL = 1e-5
+
+
+def _snapshot(ids, xy) -> VehicleSnapshot:
+    n = len(ids)
+    xy = np.asarray(xy, dtype=np.float64).reshape(n, 2)
+    ones = np.ones(n)
+    return VehicleSnapshot(
+        time_s=0.0, ids=np.array(ids, dtype=str), x_m=xy[:, 0], y_m=xy[:, 1],
+        heading_rad=0 * ones, speed_mps=0 * ones, length_m=4.5 * ones, width_m=1.8 * ones,
+        height_m=1.5 * ones, vtype=np.array(["car"] * n, dtype=str),
+    )  # fmt: skip
+
+
+# --- what a cell costs ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def detector():
+    torch.manual_seed(0)
+    config = SimConfig()
+    return BevDetector(config.perception, config.features).eval()
+
+
+def test_bits_charged_for_a_cell_are_the_bits_of_the_block_fused_for_it(detector):
+    config = SimConfig()
+    features = config.features
+    voxels = torch.rand(1, config.perception.voxels_z, 128, 128) > 0.9
+    with torch.no_grad():
+        fine = detector.encoder(voxels.float())[0]  # [C, 64, 64], the fused resolution
+        cells = detector.encode(voxels)[0]  # [C s^2, 32, 32], what selection sends
+    side = fine.shape[-1] // features.grid_cells_x
+    h, w = 5, 17
+    block = fine[:, side * h : side * (h + 1), side * w : side * (w + 1)]
+    # The cell's values are exactly its block of the fine map, nothing more, nothing less.
+    assert torch.equal(torch.sort(cells[:, h, w]).values, torch.sort(block.flatten()).values)
+    fused_bits = block.numel() * features.bits_per_value
+    assert features.bits_per_cell == fused_bits == cells[:, h, w].numel() * 32
+    # Eq. (13) charges that many bits: a rate of bits_per_cell per second for 1 s is one cell.
+    one_cell = features_per_step(
+        np.array([fused_bits * 1e3]), 1e-3, features.values_per_cell, features.bits_per_value
+    )
+    assert one_cell == pytest.approx(1.0)
+
+
+def test_fusion_reads_every_value_of_a_received_cell(detector):
+    config = SimConfig()
+    c = config.features.values_per_cell
+    rsu = torch.zeros(1, c, 32, 32)
+    cav = torch.zeros(1, 1, c, 32, 32)
+    sent = torch.zeros(1, 1, 32, 32, dtype=torch.bool)
+    sent[0, 0, 3, 4] = True
+    for value_index in (0, c // 2, c - 1):  # any of the cell's values reaches the fused map
+        probe = cav.clone()
+        probe[0, 0, value_index, 3, 4] = 1.0
+        fused = max_fusion(rsu, probe, sent)
+        assert fused[0, value_index, 3, 4] == 1.0
+
+
+def test_reduce_cells_equals_the_map_reduction(detector):
+    gen = torch.Generator().manual_seed(1)
+    features = torch.rand(2, SimConfig().features.values_per_cell, 32, 32, generator=gen)
+    with torch.no_grad():
+        full = detector.reduce(features)
+        cells = detector.reduce_cells(features.permute(0, 2, 3, 1).reshape(-1, features.shape[1]))
+    assert torch.allclose(full.permute(0, 2, 3, 1).reshape(-1, full.shape[1]), cells, atol=ATOL)
+
+
+def test_scatter_max_cells_equals_max_fusion_step_by_step():
+    gen = torch.Generator().manual_seed(2)
+    e, m, c, h, w = 3, 4, 6, 5, 7
+    rsu = torch.randn(e, c, h, w, generator=gen)
+    cav = torch.randn(e, m, c, h, w, generator=gen)
+    fused = rsu.permute(0, 2, 3, 1).contiguous()
+    sent = torch.zeros(e, m, h, w, dtype=torch.bool)
+    for _ in range(4):
+        new = (torch.rand(e, m, h, w, generator=gen) < 0.2) & ~sent
+        new[0, :, 1, 1] = True  # two CAVs sending one cell in the same step
+        new &= ~sent
+        changed = scatter_max_cells(fused, cav, new)
+        sent |= new
+        reference = max_fusion(rsu, cav, sent)
+        assert torch.allclose(fused.permute(0, 3, 1, 2), reference)
+        touched = new.any(dim=1).flatten().nonzero().flatten()
+        assert torch.equal(changed, touched)
+
+
+# --- quantisation ------------------------------------------------------------------------------
+
+
+def test_quantise_16_and_8_bits_within_half_a_level():
+    gen = torch.Generator().manual_seed(3)
+    x = torch.rand(2, 3, 8, 8, generator=gen) * 5.0
+    assert torch.equal(quantise(x, 32), x)
+    half = quantise(x, 16)
+    assert torch.allclose(half, x, rtol=2**-11)  # float16: 11 significant bits
+    q8 = quantise(x, 8)
+    scale = x.amax(dim=(-2, -1), keepdim=True) / 255
+    assert (q8 - x).abs().le(scale / 2 + 1e-6).all()
+    assert torch.unique(torch.round(q8 / scale)).numel() <= 256
+    with pytest.raises(ValueError, match="bits_per_value"):
+        quantise(x, 12)
+    with pytest.raises(ConfigError, match="features.bits_per_value"):
+        with_overrides(SimConfig(), {"features": {"bits_per_value": 12}})
+
+
+# --- sparse confidence and what is sent ---------------------------------------------------------
+
+
+def test_sparse_confidence_and_zero_gain_cells_are_never_sent():
+    conf = torch.tensor([[[[0.02, 0.5], [0.09, 0.1]]]])
+    sparse = sparse_confidence(conf, 0.1)
+    assert torch.equal(sparse, torch.tensor([[[[0.0, 0.5], [0.0, 0.1]]]]))
+    sent = torch.zeros_like(sparse, dtype=torch.bool)
+    mask = top_budget_masks(sparse, torch.tensor([[10.0]]), sent)
+    assert mask.sum() == 2  # budget for 10, but only the two marked cells go
+    assert mask[0, 0, 0, 1] and mask[0, 0, 1, 1]
+
+
+# --- the CAV rule ------------------------------------------------------------------------------
+
+
+def test_connected_draw_is_fixed_per_vehicle_and_near_the_penetration():
+    ids = np.array([f"veh{i}" for i in range(4000)])
+    draws = connected_share_draw(ids, seed=7)
+    assert np.array_equal(draws, connected_share_draw(ids[::-1], seed=7)[::-1])
+    assert not np.array_equal(draws, connected_share_draw(ids, seed=8))
+    # A uniform draw: the share below 0.15 is 0.15 within 4 binomial standard deviations.
+    share = np.mean(draws < 0.15)
+    assert abs(share - 0.15) < 4 * np.sqrt(0.15 * 0.85 / len(ids))
+
+
+def test_cav_slots_keep_their_vehicle_while_in_range_and_refill_by_draw():
+    seed = 3
+    ids = [f"v{i}" for i in range(12)]
+    draws = dict(zip(ids, connected_share_draw(np.array(ids), seed), strict=True))
+    penetration = sorted(draws.values())[6]  # exactly 6 vehicles connected
+    connected = sorted((v for v in ids if draws[v] < penetration), key=lambda v: draws[v])
+    slots = CavSlots(num_slots=4, range_m=100.0, penetration=penetration, seed=seed)
+    xy = {v: (10.0 * (i + 1), 0.0) for i, v in enumerate(ids)}  # all within 100 m but v9+
+    xy.update({"v9": (150.0, 0.0), "v10": (0.0, 160.0), "v11": (0.0, -170.0)})
+
+    def update():
+        return slots.update(_snapshot(list(xy), list(xy.values())), (0.0, 0.0))
+
+    first = update()
+    in_range = [v for v in connected if np.hypot(*xy[v]) <= 100.0]
+    expected = (in_range + [""] * 4)[:4]  # filled in the order of the draw, not of distance
+    assert first.ids.tolist() == expected
+    assert first.mask.tolist() == [v != "" for v in expected]
+    assert all(first.indices[k] == list(xy).index(v) for k, v in enumerate(expected) if v)
+    # The vehicle in slot 1 drives out of range; the others stay in their slots.
+    leaver = expected[1]
+    xy[leaver] = (0.0, 300.0)
+    second = update()
+    for k, v in enumerate(expected):
+        if v and v != leaver:
+            assert second.ids[k] == v
+    waiting = [v for v in in_range if v not in expected]
+    assert second.ids[1] == (waiting[0] if waiting else "")
+    # Order of the snapshot's vehicles does not matter.
+    shuffled = slots.update(_snapshot(list(xy)[::-1], list(xy.values())[::-1]), (0.0, 0.0))
+    assert shuffled.ids.tolist() == second.ids.tolist()
+
+
+def test_cav_slots_pad_when_nobody_is_connected_and_refuse_bad_values():
+    slots = CavSlots(num_slots=3, range_m=50.0, penetration=1e-9, seed=0)
+    selection = slots.update(_snapshot(["a", "b"], [(1.0, 1.0), (2.0, 2.0)]), (0.0, 0.0))
+    assert selection.mask.tolist() == [False] * 3 and selection.indices.tolist() == [-1] * 3
+    with pytest.raises(ValueError, match="penetration"):
+        CavSlots(num_slots=3, range_m=50.0, penetration=0.0, seed=0)
+    with pytest.raises(ConfigError, match="traffic.cav_penetration"):
+        TrafficConfig(cav_penetration=1.5)
+    with pytest.raises(ConfigError, match="traffic.cav_rule"):
+        TrafficConfig(cav_rule="closest")
+
+
+def test_warmup_lengthens_below_the_reference_speed():
+    assert TrafficConfig().effective_warmup_s == TrafficConfig().warmup_s == 450.0
+    assert TrafficConfig(max_speed_kmh=40.0).effective_warmup_s == 450.0
+    assert TrafficConfig(max_speed_kmh=6.25).effective_warmup_s == pytest.approx(900.0)
+
+
+# --- the incremental period and the oracle ----------------------------------------------------
+
+
+def _tiny_periods(detector, num_envs: int, seed: int = 0):
+    config = SimConfig()
+    # Expensive cells (a few per step) so that choices matter within the test.
+    config = with_overrides(config, {"features": {"bits_per_value": 32}})
+    rng = np.random.default_rng(seed)
+    m, k, t, ts = 4, 2, config.timing.steps_per_period, config.timing.substeps_per_step
+    gain = 10 ** (rng.uniform(-9, -6, size=(t, ts, m, k)))
+    channel = PeriodChannel(
+        csi_gain_lin=gain[:, 0].copy(), gain_lin=gain, large_scale_gain_db=np.full(m, -80.0),
+        fading_power=np.ones((t, m, k)), link_mask=np.ones(m, dtype=bool),
+    )  # fmt: skip
+    power_w = 10 ** ((np.array(config.channel.power_levels_dbm) - 30) / 10)
+    noise_w = 10 ** ((config.channel.noise_dbm - 30) / 10)
+    periods = CollaborativePeriods(config, detector, num_envs, power_w, noise_w)
+    gen = torch.Generator().manual_seed(seed)
+    c = config.features.values_per_cell
+    encoded = EncodedBatch(
+        torch.rand(1, c, 32, 32, generator=gen).expand(num_envs, -1, -1, -1).clone(),
+        torch.rand(1, m, c, 32, 32, generator=gen).expand(num_envs, -1, -1, -1, -1).clone(),
+        torch.ones(num_envs, m, dtype=torch.bool),
+    )
+    boxes = np.array([[3.0, 4.0, 4.5, 1.8, 0.1], [-10.0, 7.0, 4.5, 1.8, 1.5]])
+    periods.start(range(num_envs), [channel] * num_envs, encoded, [boxes] * num_envs)
+    return periods, encoded
+
+
+def test_incremental_period_equals_dense_fusion_and_heads(detector):
+    periods, encoded = _tiny_periods(detector, num_envs=2)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        rb = rng.integers(0, 2, size=(2, 4))
+        power = rng.integers(0, 3, size=(2, 4))
+        periods.step(rb, power)
+        with torch.no_grad():
+            dense = detector.heads(
+                max_fusion(
+                    encoded.rsu_features, periods.cav_features, periods.selection.sent,
+                    periods.cav_mask,
+                )
+            )  # fmt: skip
+        assert torch.allclose(periods.last_head.cls_logits, dense.cls_logits, atol=1e-4)
+
+
+def test_det_loss_after_predicts_the_step_it_looks_ahead_to(detector):
+    periods, _ = _tiny_periods(detector, num_envs=1)
+    periods.step(np.zeros((1, 4), dtype=np.int64), np.zeros((1, 4), dtype=np.int64))
+    rb_all, power_all = joint_actions(4, 2, 3)
+    predicted = periods.det_loss_after(0, rb_all, power_all)
+    assert np.isfinite(predicted).sum() >= 1
+    evaluated = np.flatnonzero(np.isfinite(predicted))
+    for action in evaluated[:: max(1, len(evaluated) // 4)][:4]:
+        trial = copy.deepcopy(periods)
+        result = trial.step(rb_all[action][None], power_all[action][None])
+        assert result.det_loss[0] == pytest.approx(predicted[action], rel=1e-4, abs=1e-5)
+
+
+def test_oracle_takes_the_lowest_loss_and_breaks_ties_by_rate():
+    gain = np.array([[1e-7, 1e-9], [1e-8, 1e-7]])
+    rb, power = joint_actions(2, 2, 3)
+
+    def context(loss_of):
+        return AllocationContext(
+            gain_lin=gain, large_scale_gain_db=np.array([-70.0, -80.0]),
+            remaining_value=np.ones(2), link_mask=np.ones(2, dtype=bool),
+            power_levels_w=np.array([0.2, 0.011, 1e-13]), noise_w=4e-15,
+            rb_bandwidth_hz=1.5e6, det_loss_after=loss_of,
+        )  # fmt: skip
+
+    target = 17
+    loss = np.full(len(rb), 2.0)
+    loss[target] = 1.0
+    choice = OracleAllocator().allocate(context(lambda r, p: loss))
+    assert choice.rb_index.tolist() == rb[target].tolist()
+    assert choice.power_index.tolist() == power[target].tolist()
+    # Every loss equal: the highest sum rate, i.e. Max Rate's choice.
+    flat = OracleAllocator().allocate(context(lambda r, p: np.ones(len(r))))
+    from racooper_sumo.rl.allocators import MaxRateAllocator
+
+    best = MaxRateAllocator().allocate(context(None))
+    assert flat.rb_index.tolist() == best.rb_index.tolist()
+    assert flat.power_index.tolist() == best.power_index.tolist()
+    with pytest.raises(ValueError, match="look-ahead"):
+        OracleAllocator().allocate(context(None))
+
+
+def test_configured_cell_size_must_fit_the_encoder():
+    with pytest.raises(ValueError, match="positions_per_cell"):
+        config = SimConfig()
+        BevDetector(config.perception, dataclasses.replace(config.features, positions_per_cell=8))
