@@ -108,6 +108,11 @@ def run_benchmarks(config: SimConfig, net_path: Path, seconds: float = 2.0) -> N
     )
 
 
+STEP_CELLS = 4
+"""Cells a CAV sends in one step in the fusion benchmark (a strong 1.5 MHz link at 16 kbit a
+cell carries about four a 5 ms step)."""
+
+
 def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> dict[str, float]:
     """Seconds per period of LiDAR (RSU + CAVs) and of feature extraction, and seconds per step
     of fusion + heads for 1 and 16 environments batched."""
@@ -115,7 +120,7 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
 
     from racooper_sumo.live import LiveScenes
     from racooper_sumo.perception.detector import load_detector
-    from racooper_sumo.perception.selection import max_fusion
+    from racooper_sumo.perception.selection import max_fusion, scatter_max_cells
 
     detector = load_detector(None, config.perception, config.features)
     lidar_s, encode_s = [], []
@@ -129,16 +134,39 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
         "lidar_s_per_period": float(np.median(lidar_s)),
         "features_s_per_period": float(np.median(encode_s)),
     }
+    generator = torch.Generator().manual_seed(0)
     for envs in (1, 16):
         rsu = encoded.rsu_features.expand(envs, -1, -1, -1).contiguous()
         cav = encoded.cav_features.expand(envs, -1, -1, -1, -1).contiguous()
-        sent = torch.rand(envs, *cav.shape[1:2], *cav.shape[-2:]) < 0.05
+        mask = torch.ones(envs, cav.shape[1], dtype=torch.bool)
+        shape = (envs, cav.shape[1], *cav.shape[-2:])
+        # A step's new cells: STEP_CELLS per CAV at random places (what a strong link sends).
+        steps = [
+            torch.rand(shape, generator=generator).flatten(2).argsort(-1)[..., :STEP_CELLS]
+            for _ in range(11)
+        ]
+        masks = []
+        for order in steps:
+            new = torch.zeros(shape[0], shape[1], shape[2] * shape[3], dtype=torch.bool)
+            masks.append(new.scatter_(-1, order, True).view(shape))
         with torch.no_grad():
-            detector.heads(max_fusion(rsu, cav, sent))
+            fused = rsu.permute(0, 2, 3, 1).contiguous()
+            reduced = detector.reduce(rsu).permute(0, 2, 3, 1).contiguous()
+            start = None
+            for k, new in enumerate(masks):  # the first call warms up, outside the timing
+                if k == 1:
+                    start = time.perf_counter()
+                changed = scatter_max_cells(fused, cav, new)
+                flat = reduced.view(-1, reduced.shape[-1])
+                flat[changed] = detector.reduce_cells(fused.view(-1, fused.shape[-1])[changed])
+                detector.heads_on_reduced(reduced.permute(0, 3, 1, 2))
+            figures[f"fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 10
+            sent = torch.stack(masks).any(dim=0)
+            detector.heads(max_fusion(rsu, cav, sent, mask))
             start = time.perf_counter()
-            for _ in range(10):
-                detector.heads(max_fusion(rsu, cav, sent))
-        figures[f"fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 10
+            for _ in range(3):
+                detector.heads(max_fusion(rsu, cav, sent, mask))
+            figures[f"dense_fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 3
     return figures
 
 
@@ -170,7 +198,10 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
     for envs in (1, 16):
         print(
             f"  fusion + heads, {envs:>2} envs batched: "
-            f"{1e3 * figures[f'fusion_heads_s_per_step_{envs}env']:.1f} ms/step"
+            f"{1e3 * figures[f'fusion_heads_s_per_step_{envs}env']:.1f} ms/step "
+            f"(the step's {STEP_CELLS} new cells a CAV fused in place; fusing the whole "
+            f"[E, M, C', H, W] stack: "
+            f"{1e3 * figures[f'dense_fusion_heads_s_per_step_{envs}env']:.1f} ms/step)"
         )
     if source is None:
         print("env: pass --data RECORDING to time environment steps")

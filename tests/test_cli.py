@@ -159,3 +159,29 @@ def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
     assert report.returncode == 0, report.stderr
     assert "### fading: paired differences" in report.stdout
     assert "| x | racooper minus | seeds | ap50 | ap70 | sum_rate_mbps |" in report.stdout
+
+
+@pytest.mark.slow
+def test_experiment_regime_end_to_end_writes_tables_figure_and_summary(
+    tmp_path, untrained_detector_path
+):
+    config = tmp_path / "quick.toml"
+    config.write_text("[traffic]\nwarmup_s = 120.0\n")
+    out = tmp_path / "regime"
+    result = _cli(
+        "experiment", "regime", "--config", str(config), "--weights",
+        str(untrained_detector_path), "--seeds", "1", "--episodes", "1", "--workers", "1",
+        "--out", str(out),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    for name in ("curve", "value_rank", "cavs", "methods", "paired", "bandwidth"):
+        assert (out / f"regime_{name}.csv").is_file(), name
+    assert (out / "regime.png").stat().st_size > 0
+    methods = pd.read_csv(out / "regime_methods.csv")
+    assert {"oracle", "max_rate", "random", "rsu_alone", "all_features"} <= set(methods["method"])
+    curve = pd.read_csv(out / "regime_curve.csv")
+    assert set(curve["kind"]) == {"top_gain", "random_cells", "two_cavs"}
+    bandwidth = pd.read_csv(out / "regime_bandwidth.csv")
+    assert sorted(bandwidth["bandwidth_mhz"].unique()) == [2.5, 3.0, 3.5]
+    summary = (out / "regime_summary.txt").read_text()
+    assert "oracle - max_rate" in summary and "value: Spearman rho" in summary

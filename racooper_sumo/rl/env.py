@@ -15,10 +15,10 @@ with both terms, unweighted, in ``info["reward_terms"]`` as ``rate`` and ``det_l
 
 Frame source: ``"live"`` runs SUMO (libsumo, one simulation per process) and the synthetic
 LiDARs, one SUMO period per episode; or a path to a recording / V2X-Sim copy, whose frames are
-played in order (frame i of a scene is SUMO period i), the backbone's features cached per frame
-(it is frozen, Algorithm 1 line 3). CAV speeds of a recording come from the displacement of each
-agent's pose between consecutive frames of a scene (0 on a scene's first frame or when the slot
-changed vehicle).
+played in order (frame i of a scene is SUMO period i), the voxelised frames cached and encoded
+by the frozen backbone when an episode starts (Algorithm 1 line 3). CAV speeds of a recording
+come from the displacement of each agent's pose between consecutive frames of a scene (0 on a
+scene's first frame or when the slot changed vehicle).
 """
 
 from __future__ import annotations
@@ -56,7 +56,10 @@ OBS_BOUND = 50.0
 
 
 class _PeriodFrame:
-    """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth."""
+    """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth.
+
+    In `RecordedFrames`' cache ``encoded`` holds the frame's `FrameSample` (voxels), which
+    `RecordedFrames.get` encodes."""
 
     __slots__ = ("ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m")
 
@@ -100,7 +103,13 @@ class LiveFrames:
 
 
 class RecordedFrames:
-    """Frames of a recording / V2X-Sim copy over ``indices``; encodings cached (float16)."""
+    """Frames of a recording / V2X-Sim copy over ``indices``.
+
+    The voxelised frame (packed occupancy, about 100 kB) is cached, not its encoding: the
+    encoder's output is 512 values a cell for each of the 1 + M agents (5 MB a frame even in
+    float16), too much to hold for thousands of frames; encoding a frame when an episode starts
+    costs one backbone pass per episode, not per step.
+    """
 
     def __init__(
         self, config: SimConfig, root: Path, detector, indices: Sequence[int] | None
@@ -120,10 +129,11 @@ class RecordedFrames:
         if index not in self.cache:
             self.cache[index] = self._load(index)
         frame = self.cache[index]
+        cavs = self.config.channel.num_links
+        with torch.no_grad():
+            full = encode_batch(self.detector, [frame.encoded])
         encoded = EncodedBatch(
-            frame.encoded.rsu_features.float(),
-            frame.encoded.cav_features.float(),
-            frame.encoded.cav_mask,
+            full.rsu_features, full.cav_features[:, :cavs], full.cav_mask[:, :cavs]
         )
         return _PeriodFrame(
             frame.ids,
@@ -153,8 +163,6 @@ class RecordedFrames:
             )
             speed = np.where(plausible, moved / config.timing.period_s, 0.0)
         sample = frame_sample(frame.points_rsu, frame.present, frame.gt_boxes, config.perception)
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [sample])
         rsu_xy = (float(poses[0, 0]), float(poses[0, 1]))
         ids = [f"{frame.scene}/agent{k + 1}" if present[k] else "" for k in range(cavs)]
         return _PeriodFrame(
@@ -163,11 +171,7 @@ class RecordedFrames:
             np.where(present, np.nan_to_num(poses[1:, 1]), 0.0),
             np.where(present, speed, 0.0),
             present,
-            EncodedBatch(
-                encoded.rsu_features.half(),
-                encoded.cav_features[:, :cavs].half(),
-                encoded.cav_mask[:, :cavs],
-            ),
+            sample,
             frame.gt_boxes,
             rsu_xy,
         )
