@@ -18,6 +18,7 @@ An unknown key is refused with its dotted path and the keys that are known.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 import typing
 from dataclasses import dataclass, field
@@ -32,6 +33,26 @@ class ConfigError(ValueError):
 def _require(condition: bool, message: str) -> None:
     if not condition:
         raise ConfigError(message)
+
+
+def _require_finite(config: Any, prefix: str = "") -> None:
+    """Refuse NaN and infinities in every number of ``config`` and its nested sections.
+
+    ``inf > 0`` passes a range check (an infinite demand never leaves SUMO's warm-up, an
+    infinite bandwidth reports an infinite sum rate), so every float is checked once here.
+    """
+    for item in dataclasses.fields(config):
+        value = getattr(config, item.name)
+        path = f"{prefix}{item.name}"
+        if dataclasses.is_dataclass(value):
+            _require_finite(value, f"{path}.")
+            continue
+        values = value if isinstance(value, tuple) else (value,)
+        for number in values:
+            _require(
+                not isinstance(number, float) or math.isfinite(number),
+                f"{path}={value!r} must be a finite number (no nan or inf)",
+            )
 
 
 @dataclass(frozen=True)
@@ -373,6 +394,7 @@ class SimConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        _require_finite(self)
         features, perception = self.features, self.perception
         for cells, name in (
             (features.grid_cells_x, "grid_cells_x"),
