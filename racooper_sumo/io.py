@@ -1,4 +1,9 @@
-"""Result files written atomically: a reader never sees a half-written CSV."""
+"""Result files written atomically: a reader never sees a half-written CSV.
+
+Each file goes through a temporary file in its own folder, then a rename. ``mkstemp`` creates
+that file readable by its owner only; it is given the mode a plain ``open`` would have
+(0666 less the process's umask) before the rename, so results stay readable by others.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,13 @@ from pathlib import Path
 import pandas as pd
 
 
+def _default_file_mode() -> int:
+    """0666 less the umask: the mode ``open(path, "w")`` gives a new file."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> Path:
     """Write ``frame`` to ``path`` through a temporary file in the same folder, then rename."""
     path = Path(path)
@@ -17,6 +29,7 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> Path:
     try:
         with os.fdopen(fd, "w", newline="") as handle:
             frame.to_csv(handle, index=False)
+        os.chmod(tmp_name, _default_file_mode())
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
@@ -36,6 +49,7 @@ def torch_save_atomic(obj: object, path: str | Path) -> Path:
             torch.save(obj, handle)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(tmp_name, _default_file_mode())
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
