@@ -199,6 +199,28 @@ def save_detector(model: BevDetector, path: Path, summary: dict) -> None:
     )
 
 
+def safe_torch_load(path: Path):
+    """``torch.load`` with ``weights_only=True`` (no code in a file can run), allowing the
+    numpy scalars and dtypes a training summary holds."""
+    core = getattr(np, "_core", None) or np.core
+    allowed = [core.multiarray.scalar, np.dtype, *(type(np.dtype(t)) for t in "fdilqb?")]
+    with torch.serialization.safe_globals(allowed):
+        return torch.load(path, map_location="cpu", weights_only=True)
+
+
+def load_error_reason(exc: BaseException) -> str:
+    """A short reason for a file that would not load (torch's own messages run to pages)."""
+    import pickle
+    import zipfile
+
+    if isinstance(exc, pickle.UnpicklingError):
+        return "it holds objects a weights-only load refuses, or is not a torch file"
+    if isinstance(exc, EOFError | zipfile.BadZipFile) or "central directory" in str(exc):
+        return "not a torch/zip file, or truncated"
+    lines = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {lines[0][:200]}" if lines else type(exc).__name__
+
+
 def _weights_error(path: Path, what: str) -> ValueError:
     return ValueError(f"detector weights {path}: {what}")
 
@@ -219,11 +241,16 @@ def load_detector(
             path, "not found; train them with `racooper-sumo perception train --data DIR`"
         )
     try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=False)
+        checkpoint = safe_torch_load(path)
         trained_perception = PerceptionConfig(**checkpoint["perception"])
         trained_features = FeatureConfig(**checkpoint["features"])
-    except (KeyError, TypeError, RuntimeError, EOFError) as exc:
-        raise _weights_error(path, f"not a racooper-sumo detector checkpoint ({exc})") from None
+    except Exception as exc:  # unpickling, zip, EOF, key and type errors alike
+        raise _weights_error(
+            path,
+            f"not a racooper-sumo detector checkpoint ({load_error_reason(exc)}); pass a file "
+            "written by "
+            "`racooper-sumo perception train`",
+        ) from None
     shape_fields = ("grid_half_extent_m", "z_min_m", "z_max_m", "voxel_xy_m", "voxel_z_m", "fusion")
     if perception is not None:
         for name in shape_fields:
@@ -273,12 +300,17 @@ def train_detector(
     start_epoch = 0
     history: list[dict] = []
     state_path = checkpoint_path.with_suffix(".train_state.pt")
-    if resume and state_path.is_file():
-        state = torch.load(state_path, map_location="cpu", weights_only=False)
+    if resume and not state_path.is_file():
+        raise ValueError(
+            f"--resume: no training state {state_path} to continue; run without --resume to "
+            "start fresh, or pass the --out of the run to continue"
+        )
+    if resume:
+        state = safe_torch_load(state_path)
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         scheduler.load_state_dict(state["scheduler"])
-        rng = state["rng"]
+        rng.bit_generator.state = state["rng_state"]
         start_epoch = state["epoch"]
         history = state["history"]
         log(f"resumed at epoch {start_epoch}")
@@ -314,7 +346,7 @@ def train_detector(
                 "model": model.state_dict(),
                 "optimizer": optimizer.state_dict(),
                 "scheduler": scheduler.state_dict(),
-                "rng": rng,
+                "rng_state": rng.bit_generator.state,
                 "epoch": epoch + 1,
                 "history": history,
             },

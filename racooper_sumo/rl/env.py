@@ -49,6 +49,10 @@ from racooper_sumo.scenario import BUNDLED_NET
 VALUE_SCALE = 50.0
 """v_m^t is divided by this in the observation (a typical CAV's initial value is of this order)."""
 
+OBSERVATION_LAYOUT = "s_eta-v1"
+"""Name of the observation layout above; stored with every policy saved, checked at loading.
+Change it whenever the layout or a normalisation changes."""
+
 ENV_ID = "racooper_sumo/RACooper-v0"
 
 OBS_BOUND = 50.0
@@ -231,6 +235,7 @@ class BatchedRACooperEnv:
         self.num_links = m
         self.source, self.indices = source, indices
         self.sources: list = []
+        self._recorded: RecordedFrames | None = None
         self.reseed(config.seed if seed is None else seed)
         self.periods = CollaborativePeriods(
             config,
@@ -246,13 +251,18 @@ class BatchedRACooperEnv:
         """Restart every random stream and frame sequence from ``seed`` (one SeedSequence)."""
         config = self.config
         frame_seq, channel_seq = np.random.SeedSequence(seed).spawn(2)
-        self.close()
         if _is_live(self.source):
+            self.close()
             net = BUNDLED_NET if str(self.source) == "live" else Path(self.source)
             shared = LiveFrames(config, net, self.detector, frame_seq)
             self.sources = [shared] * self.num_envs
         else:
-            frames = RecordedFrames(config, Path(self.source), self.detector, self.indices)
+            # The frames and their cached encodings stay: only the cursors restart.
+            if self._recorded is None:
+                self._recorded = RecordedFrames(
+                    config, Path(self.source), self.detector, self.indices
+                )
+            frames = self._recorded
             total = len(frames.indices)
             self.sources = [
                 _Cursor(frames, (i * total) // self.num_envs) for i in range(self.num_envs)
@@ -331,6 +341,7 @@ class BatchedRACooperEnv:
         for source in {id(s): s for s in self.sources}.values():
             source.close()
         self.sources = []
+        self._recorded = None
 
 
 class RACooperEnv(gym.Env):

@@ -107,6 +107,10 @@ def train_flat_ppo(
         verbose=0,
     )
     model.learn(total_timesteps=episodes * steps)
+    from racooper_sumo.rl.policies import spec_record
+
+    # Saved in the zip's JSON (no pickling): what `rl.policies.load_flat_policy` checks.
+    model.racooper_env = spec_record(config.channel)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.tmp.zip")
     model.save(tmp)

@@ -35,8 +35,10 @@ The learner steps all sub-environments until at least ``update_every_episodes`` 
 finished (counted across sub-environments), then updates both levels on everything collected.
 Episodes still running at that cut are bootstrapped with the critic of their current
 observation and simply continue in the next rollout. ``total_episodes`` is the run's target:
-training stops after the first update at which the completed-episode counter reaches it, so a
-resumed run given the same target trains only what is left. The power critic's value of a
+training stops after the first update at which the completed-episode counter reaches it (the
+last rollout collects only what is left), so a resumed run given the same target trains only
+what is left. Episodes end in lockstep when every sub-environment's period runs its T steps,
+so the counter moves in steps of up to ``num_envs``. The power critic's value of a
 next state s_p' needs that state's RB choice: inside an episode it is the one the next step
 took; at a truncation or at the rollout's cut it is drawn from the current RB policy.
 
@@ -371,6 +373,9 @@ class HPPOAgent(nn.Module):
         self.updates_done = 0
         self.env_steps = 0
         self.env_resets = 0
+        self.env_spec: dict[str, Any] | None = None
+        """What the policy was trained for (M, K, power levels, observation layout), stored
+        in its checkpoints (`rl.policies.spec_record`); None where unknown."""
         self._in_flight: _InFlight | None = None
 
     @classmethod
@@ -404,6 +409,11 @@ class HPPOAgent(nn.Module):
         power = power_logits.argmax(-1) if greedy else _sample(power_logits, self.generator)
         return torch.cat([rb, power], dim=1).numpy().astype(np.int64)
 
+    def drop_episodes_in_flight(self) -> None:
+        """Forget the vector env's episodes in flight: the next `learn` resets the env, seeded
+        from (seed, resets so far), exactly as an agent resumed from a training state does."""
+        self._in_flight = None
+
     def learn(
         self,
         vec_env: Any,
@@ -426,6 +436,7 @@ class HPPOAgent(nn.Module):
             "num_rbs": self.num_rbs,
             "num_powers": self.num_powers,
             "model": self.state_dict(),
+            **({"env": self.env_spec} if self.env_spec is not None else {}),
         }
 
     def save(self, path: str | Path) -> Path:
@@ -490,6 +501,7 @@ class HPPOAgent(nn.Module):
             config,
         )
         agent.load_state_dict(payload["model"])
+        agent.env_spec = payload.get("env")
         return agent
 
 
@@ -526,7 +538,9 @@ def train_hppo(
         # 1. Rollout: step every sub-environment until enough episodes have finished.
         steps: list[_Step] = []
         finished_returns: list[float] = []
-        while len(finished_returns) < cfg.update_every_episodes:
+        # The last rollout stops at the target: --episodes 1 must not train a whole batch.
+        wanted = min(cfg.update_every_episodes, total_episodes - agent.episodes_done)
+        while len(finished_returns) < wanted:
             with torch.no_grad():
                 s_eta = torch.from_numpy(flight.obs)
                 rb_logits = rb_level.logits(s_eta)

@@ -6,13 +6,16 @@ the same normalisation as `rl.env`, and act greedily, as the paper evaluates.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
+from racooper_sumo.config import ChannelConfig
+from racooper_sumo.perception.detector import load_error_reason
 from racooper_sumo.rl.allocators import NO_RB, Allocation, AllocationContext, Allocator
-from racooper_sumo.rl.env import OBS_BOUND, VALUE_SCALE
+from racooper_sumo.rl.env import OBS_BOUND, OBSERVATION_LAYOUT, VALUE_SCALE
 from racooper_sumo.rl.hppo import HPPOAgent, HPPOAllocator
 from racooper_sumo.rl.period import observation
 from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY
@@ -56,19 +59,206 @@ class FlatPPOAllocator:
         return Allocation(rb_index=rb, power_index=np.asarray(action[num_links:], dtype=np.int64))
 
 
+class PolicySpec(NamedTuple):
+    """What a learned policy was trained for: its action space and observation layout."""
+
+    num_links: int
+    """M."""
+    num_rbs: int
+    """K."""
+    power_levels_dbm: tuple[float, ...]
+    """The levels its power indices stand for (P = their count)."""
+    observation: str
+    """Layout name of its observation (`rl.env.OBSERVATION_LAYOUT`)."""
+    recorded: bool
+    """False where the file predates the record and the spec was inferred from its shapes."""
+
+    def describe(self) -> str:
+        levels = ", ".join(f"{p:g}" for p in self.power_levels_dbm)
+        return f"M={self.num_links}, K={self.num_rbs}, power levels [{levels}] dBm"
+
+
+def config_spec(channel: ChannelConfig) -> PolicySpec:
+    """The spec a policy needs to run under ``channel``."""
+    return PolicySpec(
+        channel.num_links,
+        channel.num_rbs,
+        tuple(float(p) for p in channel.power_levels_dbm),
+        OBSERVATION_LAYOUT,
+        True,
+    )
+
+
+def spec_record(channel: ChannelConfig) -> dict:
+    """The spec as plain values, stored beside a policy's weights when it is saved."""
+    spec = config_spec(channel)
+    return {
+        "num_links": spec.num_links,
+        "num_rbs": spec.num_rbs,
+        "power_levels_dbm": list(spec.power_levels_dbm),
+        "observation": spec.observation,
+    }
+
+
+def _spec_from(record: dict | None, num_links: int, num_rbs: int, num_powers: int, obs_dim: int):
+    """The stored spec, or, for files saved before it was stored, one inferred from the
+    network's shapes: their power levels are Table I's (every shipped policy was trained with
+    them), their observation the one layout there was."""
+    inferred_obs = 3 * num_links + num_links * num_rbs + 1
+    if record is None:
+        levels = ChannelConfig().power_levels_dbm
+        if num_powers != len(levels) or obs_dim != inferred_obs:
+            raise ValueError(
+                f"network shapes (obs {obs_dim}, M={num_links}, K={num_rbs}, P={num_powers}) "
+                "match no known observation layout"
+            )
+        return PolicySpec(num_links, num_rbs, tuple(levels), OBSERVATION_LAYOUT, False)
+    spec = PolicySpec(
+        int(record["num_links"]),
+        int(record["num_rbs"]),
+        tuple(float(p) for p in record["power_levels_dbm"]),
+        str(record["observation"]),
+        True,
+    )
+    if (spec.num_links, spec.num_rbs, len(spec.power_levels_dbm)) != (
+        num_links,
+        num_rbs,
+        num_powers,
+    ):
+        raise ValueError("its recorded M, K and power levels disagree with its network")
+    return spec
+
+
+def check_spec(spec: PolicySpec, channel: ChannelConfig, what: str) -> None:
+    """Refuse a policy trained for another M, K, power levels or observation layout."""
+    wanted = config_spec(channel)
+    same = (
+        spec.num_links == wanted.num_links
+        and spec.num_rbs == wanted.num_rbs
+        and len(spec.power_levels_dbm) == len(wanted.power_levels_dbm)
+        and np.allclose(spec.power_levels_dbm, wanted.power_levels_dbm)
+        and spec.observation == wanted.observation
+    )
+    if not same:
+        raise ValueError(
+            f"{what}: trained for {spec.describe()}, observation {spec.observation}; "
+            f"configured {wanted.describe()}, observation {wanted.observation}; train one for "
+            "this configuration (`racooper-sumo train`) or leave the method out of --methods"
+        )
+
+
+def load_hppo_policy(path: Path) -> tuple[HPPOAgent, PolicySpec]:
+    """An HPPO file (weights-only torch load) and its spec; ValueError for anything else."""
+    try:
+        agent = HPPOAgent.load(path)
+        spec = _spec_from(
+            agent.env_spec, agent.num_links, agent.num_rbs, agent.num_powers, agent.obs_dim
+        )
+    except Exception as exc:  # torch raises unpickling, runtime, EOF and zip errors alike
+        raise ValueError(
+            f"{path}: not a readable HPPO policy ({load_error_reason(exc)}); pass a file "
+            "written by `racooper-sumo train`"
+        ) from None
+    return agent, spec
+
+
+def load_flat_policy(path: Path):
+    """A flat PPO zip of stable-baselines3 and its spec, without unpickling anything.
+
+    SB3 stores spaces, schedules and classes as cloudpickle (code a file could run); those are
+    replaced by ones built here from the readable fields beside them (the observation shape and
+    the action space's ``nvec``); the weights are read by SB3 with ``weights_only=True``.
+    """
+    import json
+    import zipfile
+
+    from gymnasium import spaces
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.buffers import RolloutBuffer
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+        obs_dim = int(data["observation_space"]["_shape"][0])
+        nvec = [int(v) for v in str(data["action_space"]["nvec"]).strip("[]").split()]
+        num_links = len(nvec) // 2
+        spec = _spec_from(data.get("racooper_env"), num_links, nvec[0], nvec[num_links], obs_dim)
+        replaced = {
+            key: None
+            for key, value in data.items()
+            if isinstance(value, dict) and ":serialized:" in value
+        }
+        replaced.update(
+            policy_class=ActorCriticPolicy,
+            observation_space=spaces.Box(-OBS_BOUND, OBS_BOUND, (obs_dim,), np.float32),
+            action_space=spaces.MultiDiscrete(nvec),
+            rollout_buffer_class=RolloutBuffer,
+            clip_range=0.2,
+        )
+        model = PPO.load(path, device="cpu", custom_objects=replaced)
+    except Exception as exc:  # zip, JSON, key and torch errors alike
+        raise ValueError(
+            f"{path}: not a readable flat PPO policy ({load_error_reason(exc)}); pass a .zip "
+            "written by `racooper-sumo train --algo flat_ppo`"
+        ) from None
+    return model, spec
+
+
+class LearnedMethods(NamedTuple):
+    factories: dict[str, Callable[[], Allocator]]
+    """Factories of the learned methods that can run under the configuration."""
+    left_out: dict[str, str]
+    """Method -> why it cannot (a shipped policy trained for another configuration)."""
+
+
+def load_learned(
+    policy_path: Path | None = None,
+    flat_path: Path | None = None,
+    channel: ChannelConfig | None = None,
+    wanted: Sequence[str] = ("racooper", "flat_ppo"),
+) -> LearnedMethods:
+    """Load the learned methods in ``wanted`` (default files: the shipped ones).
+
+    A path given explicitly must exist and be a policy of its kind (ValueError naming its
+    option otherwise). With ``channel``, each policy's spec is checked against it: a mismatch
+    is an error for a file given explicitly and a ``left_out`` entry for a shipped one; a
+    shipped file that is absent is simply not offered.
+    """
+    factories: dict[str, Callable[[], Allocator]] = {}
+    left_out: dict[str, str] = {}
+    for name, option, given, default, loader in (
+        (RACooperAllocator.name, "--policy", policy_path, DEFAULT_POLICY, load_hppo_policy),
+        (FlatPPOAllocator.name, "--flat-policy", flat_path, DEFAULT_FLAT_POLICY, load_flat_policy),
+    ):
+        path = Path(given) if given is not None else default
+        if given is not None and not path.is_file():
+            raise ValueError(
+                f"{option} {path}: not found; pass an existing policy file or leave {option} out "
+                "for the shipped one"
+            )
+        if name not in wanted and given is None:
+            continue
+        if not path.is_file():
+            continue
+        try:
+            policy, spec = loader(path)
+            if channel is not None:
+                check_spec(spec, channel, f"{name} policy {path}")
+        except ValueError as exc:
+            if given is not None:
+                raise ValueError(f"{option} {exc}") from None
+            left_out[name] = str(exc)
+            continue
+        if name == RACooperAllocator.name:
+            factories[name] = lambda agent=policy: RACooperAllocator(agent)
+        else:
+            factories[name] = lambda model=policy: FlatPPOAllocator(model)
+    return LearnedMethods(factories, left_out)
+
+
 def learned_allocators(
     policy_path: Path | None = None, flat_path: Path | None = None
 ) -> dict[str, Callable[[], Allocator]]:
     """Factories of the learned methods whose weights exist (shipped ones by default)."""
-    factories: dict[str, Callable[[], Allocator]] = {}
-    policy_path = Path(policy_path) if policy_path else DEFAULT_POLICY
-    if policy_path.is_file():
-        agent = HPPOAgent.load(policy_path)
-        factories[RACooperAllocator.name] = lambda: RACooperAllocator(agent)
-    flat_path = Path(flat_path) if flat_path else DEFAULT_FLAT_POLICY
-    if flat_path.is_file():
-        from stable_baselines3 import PPO
-
-        model = PPO.load(flat_path, device="cpu")
-        factories[FlatPPOAllocator.name] = lambda: FlatPPOAllocator(model)
-    return factories
+    return load_learned(policy_path, flat_path).factories

@@ -4,7 +4,10 @@
 validates every ``val_every`` episodes on the validation frames (greedy policy, one episode per
 frame, the mean return; Random's mean return on the same frames as the reference, as in the
 paper's Fig. 4), writes a CSV and a TensorBoard log, and saves an atomic training checkpoint at
-each validation so ``resume`` continues where it stopped.
+each validation so ``resume`` continues where it stopped. Every block between two validations
+starts from a reset of the environments seeded from (seed, block), and the checkpoint holds
+the agent's generator, optimizers and counters, so a resumed run gives the same weights as an
+uninterrupted one.
 """
 
 from __future__ import annotations
@@ -74,15 +77,22 @@ def train_racooper(
     ``hppo`` defaults to the shipped policy's preset (`rl.hppo.DEFAULT_PRESET`)."""
     from torch.utils.tensorboard import SummaryWriter
 
-    log_dir.mkdir(parents=True, exist_ok=True)
+    from racooper_sumo.rl.policies import spec_record
+
     state_path = log_dir / "training_state.pt"
+    if resume and not state_path.is_file():
+        raise ValueError(
+            f"--resume: no training state {state_path} to continue; run without --resume to "
+            "start fresh, or pass the --log-dir of the run to continue"
+        )
+    log_dir.mkdir(parents=True, exist_ok=True)
     train_env = BatchedRACooperEnv(
         num_envs, config, source=data, detector_path=detector_path, indices=train_indices
     )
     val_env = BatchedRACooperEnv(
         len(val_indices), config, source=data, detector=train_env.detector, indices=val_indices
     )
-    if resume and state_path.is_file():
+    if resume:
         agent = HPPOAgent.load_training_state(state_path)
         log(f"resumed at episode {agent.episodes_done}")
     else:
@@ -91,6 +101,7 @@ def train_racooper(
             train_env.single_action_space,
             hppo or hppo_preset(DEFAULT_PRESET, seed=config.seed),
         )
+        agent.env_spec = spec_record(config.channel)
         for name in ("updates.csv", "validation.csv"):
             (log_dir / name).unlink(missing_ok=True)
     writer = SummaryWriter(str(log_dir / "tensorboard"))
@@ -105,6 +116,9 @@ def train_racooper(
     first_episode = target = agent.episodes_done
     while target < episodes:
         target = min(episodes, (agent.episodes_done // val_every + 1) * val_every)
+        # Each block between validations starts fresh, seeded episodes: what a run resumed
+        # from the block's checkpoint does, so resuming reproduces an uninterrupted run.
+        agent.drop_episodes_in_flight()
         for stats in train_hppo(agent, train_env, target):
             row = {"seconds": round(time.perf_counter() - started, 2), **stats.as_dict()}
             _append_csv(log_dir / "updates.csv", row)
