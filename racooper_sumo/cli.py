@@ -7,6 +7,7 @@ Bad input (a missing file, an out-of-range value, an unknown config key) ends wi
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -37,9 +38,108 @@ def _positive_int(text: str) -> int:
 
 def _float(text: str) -> float:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+class _OutputFolder:
+    """An output folder claimed before any simulation starts.
+
+    Entering creates the folder (and missing parents), proves it writable, and, with ``lock``,
+    holds an exclusive lock on a file in it so that two commands never write into one folder
+    at once (the second is refused). Leaving removes the lock file, and, when the command
+    failed, the folders it created (when empty), so a refused or failed command leaves nothing.
+    """
+
+    LOCK_NAME = ".racooper-sumo.lock"
+
+    def __init__(self, path: Path, option: str = "--out", lock: bool = True) -> None:
+        self.path, self.option, self.lock = path, option, lock
+        self._created: list[Path] = []
+        self._handle = None
+
+    def _refuse(self, why: str) -> ValueError:
+        return ValueError(f"{self.option} {self.path}: {why}")
+
+    def __enter__(self) -> Path:
+        import fcntl
+        import tempfile
+
+        path = self.path
+        try:
+            if path.exists() and not path.is_dir():
+                raise self._refuse("exists and is not a folder; pass a folder path")
+            probe = path
+            while not probe.exists() and probe != probe.parent:
+                self._created.append(probe)
+                probe = probe.parent
+            path.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix=".write-test-", dir=path)
+            os.close(fd)
+            os.unlink(name)
+            if self.lock:
+                self._handle = open(path / self.LOCK_NAME, "a")  # noqa: SIM115 (held open)
+        except OSError as exc:
+            self._remove_created()
+            raise self._refuse(
+                f"cannot write there ({exc.strerror or exc}); pass a writable folder"
+            ) from None
+        except ValueError:
+            self._remove_created()
+            raise
+        if self._handle is not None:
+            try:
+                fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                self._handle.close()
+                self._handle = None
+                raise self._refuse(
+                    "another racooper-sumo command is writing into it; wait for it to end or "
+                    "pass another folder"
+                ) from None
+        return path
+
+    def probe(self) -> None:
+        """Check the folder could be written now, and leave nothing behind."""
+        self.__enter__()
+        self._remove_created()
+
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        if self._handle is not None:
+            (self.path / self.LOCK_NAME).unlink(missing_ok=True)
+            self._handle.close()
+            self._handle = None
+        if exc_type is not None:
+            self._remove_created()
+
+    def _remove_created(self) -> None:
+        for folder in self._created:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+
+
+def _check_output_file(path: Path, option: str) -> None:
+    """Refuse an output file path that could not be written, leaving nothing behind."""
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a folder; pass a file path")
+    _OutputFolder(path.parent, option, lock=False).probe()
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{option} {path}: not writable; pass a writable file path")
+
+
+def _whole_sumo_steps(gap_s: float, config: SimConfig) -> float:
+    """``--gap-s`` rounded to whole SUMO steps (the period, or ``traffic.sumo_step_ms``), at
+    least one: 2 s is 13.3 periods of 150 ms, run as 13 (1.95 s)."""
+    if gap_s <= 0:
+        raise ValueError(f"--gap-s {gap_s:g}: must be > 0 seconds of simulated time")
+    step_ms = config.traffic.sumo_step_ms or config.timing.period_ms
+    return max(1, round(gap_s * 1e3 / step_ms)) * step_ms / 1e3
 
 
 def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,8 +185,12 @@ def _sim_config(args: argparse.Namespace) -> SimConfig:
 
 
 def _check_net(path: Path) -> None:
+    """Read the net now (a fraction of a second) so a bad one is refused before anything runs."""
+    from racooper_sumo.scenario import load_scenario
+
     if not path.is_file():
-        raise ScenarioError(f"net file {path}: not found; pass --net PATH to a SUMO .net.xml")
+        raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
+    load_scenario(path)
 
 
 def _cmd_scenario_info(args: argparse.Namespace) -> int:
@@ -118,53 +222,83 @@ def _cmd_scenario_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[str] | None):
+    """Load the learned policies the run needs, checked against the configuration; the
+    shipped ones that cannot run are left out of a default method list with a note."""
+    from racooper_sumo.rl.policies import load_learned
+
+    wanted = ("racooper", "flat_ppo") if methods is None else methods
+    learned = load_learned(args.policy, args.flat_policy, config.channel, wanted)
+    for name, why in learned.left_out.items():
+        if methods is not None and name in methods:
+            raise ValueError(f"--methods {name}: {why}")
+        print(f"racooper-sumo: note: {name} left out: {why}", file=sys.stderr)
+    if methods is not None:
+        for name in ("racooper", "flat_ppo"):
+            if name in methods and name not in learned.factories:
+                raise ValueError(
+                    f"--methods {name}: no trained policy found; train one with "
+                    f"`racooper-sumo train{' --algo flat_ppo' if name == 'flat_ppo' else ''}` "
+                    "or pass its file"
+                )
+    return learned.factories
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from racooper_sumo.io import write_csv_atomic
-    from racooper_sumo.perception.detector import load_detector
-    from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
-
     config = _sim_config(args)
     _check_net(args.net)
-    from racooper_sumo.rl.policies import learned_allocators
-
-    learned = learned_allocators(args.policy, args.flat_policy)
-    if args.methods is None:
-        methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
-    else:
+    gap_s = _whole_sumo_steps(args.gap_s, config)
+    methods = None
+    if args.methods is not None:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    for name in ("racooper", "flat_ppo"):
-        if name in methods and name not in learned:
-            raise ValueError(
-                f"method {name}: no trained policy found; train one with `racooper-sumo train`"
-                f"{' --algo flat_ppo' if name == 'flat_ppo' else ''} or pass its file"
+    with _OutputFolder(args.out) as out:
+        from tqdm import tqdm
+
+        from racooper_sumo.io import write_csv_atomic
+        from racooper_sumo.perception.detector import load_detector
+        from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
+
+        learned = _learned_methods(args, config, methods)
+        if methods is None:
+            methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
+        make_allocators(methods, learned)
+        detector = load_detector(args.weights, config.perception, config.features)
+        with tqdm(
+            total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
+        ) as bar:
+            result = run_episodes(
+                config,
+                args.net,
+                methods,
+                args.episodes,
+                detector,
+                extra_allocators=learned,
+                on_episode=lambda _: bar.update(),
+                gap_s=gap_s,
             )
-    make_allocators(methods, learned)
-    detector = load_detector(args.weights, config.perception, config.features)
-    with tqdm(
-        total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
-    ) as bar:
-        result = run_episodes(
-            config,
-            args.net,
-            methods,
-            args.episodes,
-            detector,
-            extra_allocators=learned,
-            on_episode=lambda _: bar.update(),
-            gap_s=args.gap_s,
-        )
-    summary = summarize(result)
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_csv_atomic(result.episodes, args.out / "episodes.csv")
-    write_csv_atomic(summary, args.out / "summary.csv")
+        if not result.episodes["num_gt"].any():
+            raise ValueError(
+                f"no vehicle entered the RSU's grid in any of the {args.episodes} periods "
+                f"(max {config.traffic.max_speed_kmh:g} km/h, "
+                f"{config.traffic.density_veh_per_h:g} veh/h, warm-up "
+                f"{config.traffic.warmup_s:g} s), so AP is undefined; raise --speed or "
+                "--density, or traffic.warmup_s in a --config file"
+            )
+        summary = summarize(result)
+        write_csv_atomic(result.episodes, out / "episodes.csv")
+        write_csv_atomic(summary, out / "summary.csv")
     channel = config.channel
+    gap_note = "" if gap_s == args.gap_s else f" (--gap-s {args.gap_s:g} in whole SUMO steps)"
     print(
-        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
+        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}, "
+        f"{gap_s:g} s apart{gap_note}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
+    )
+    print(
+        "AP in percent here; summary.csv holds fractions (ap50 = 0.95 is 95.0); sum rate in "
+        "Mbit/s, cells a period"
     )
     table = summary.copy()
     for column in ("ap50", "ap70"):
@@ -223,10 +357,17 @@ def _load_split(args: argparse.Namespace, config: SimConfig):
 
 
 def _cmd_perception_train(args: argparse.Namespace) -> int:
-    from racooper_sumo.perception.detector import DEFAULT_WEIGHTS, train_detector
+    config = load_config(args.config)
+    out = args.out or Path("runs/detector/detector.pt")
+    _check_output_file(out, "--out")
+    if args.resume and not out.with_suffix(".train_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {out.with_suffix('.train_state.pt')} to continue; "
+            "run without --resume to start fresh, or pass the --out of the run to continue"
+        )
+    from racooper_sumo.perception.detector import train_detector
     from racooper_sumo.perception.model import BevDetector
 
-    config = load_config(args.config)
     dataset, split, load_samples = _load_split(args, config)
     print(
         f"{args.data}: {len(dataset)} frames in {len(dataset.scenes)} scenes; "
@@ -240,7 +381,6 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
     with torch.random.fork_rng():
         torch.manual_seed(config.seed)
         model = BevDetector(config.perception, config.features)
-    out = args.out or DEFAULT_WEIGHTS
     train_detector(
         model,
         train,
@@ -297,17 +437,34 @@ def _hppo_config(args: argparse.Namespace, seed: int):
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY, train_racooper
-
     config = _sim_config(args)
     hppo = _hppo_config(args, config.seed)
+    log_dir = args.log_dir or Path("runs") / args.algo
+    out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    if args.episodes < args.envs:
+        raise ValueError(
+            f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
+            f"together, so at least {args.envs} are trained; pass --episodes >= {args.envs} "
+            "or fewer --envs"
+        )
+    if args.algo == "flat_ppo" and args.resume:
+        raise ValueError("--resume: flat PPO training cannot resume; drop --resume")
+    if args.resume and not (log_dir / "training_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
+            "without --resume to start fresh, or pass the --log-dir of the run to continue"
+        )
+    _check_output_file(out, "--out")
+    if not args.data.is_dir():
+        raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
+    from racooper_sumo.rl.train import train_racooper
+
     dataset, split, _ = _load_split(args, config)
     if args.algo == "flat_ppo":
         from racooper_sumo.rl.flat_ppo import train_flat_ppo
 
-        out = args.out or DEFAULT_FLAT_POLICY
         print(f"training flat PPO for {args.episodes} episodes on {len(split.train)} frames")
-        train_flat_ppo(
+        model = train_flat_ppo(
             config,
             args.data,
             split.train,
@@ -317,37 +474,44 @@ def _cmd_train(args: argparse.Namespace) -> int:
             detector_path=args.weights,
             entropy_coef=args.entropy_coef,
         )
-        print(f"wrote {out}")
+        trained = model.num_timesteps // config.timing.steps_per_period
+        print(f"trained {trained} episodes (whole rollouts); wrote {out}")
         return 0
-    out = args.out or DEFAULT_POLICY
     print(
         f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
         f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs), validating on "
         f"{len(split.val)} frames every {args.val_every} episodes"
     )
-    train_racooper(
+    agent = train_racooper(
         config,
         args.data,
         split.train,
         split.val,
         args.episodes,
         out,
-        args.log_dir,
+        log_dir,
         num_envs=args.envs,
         val_every=args.val_every,
         hppo=hppo,
         resume=args.resume,
         detector_path=args.weights,
     )
-    print(f"wrote {out}; logs in {args.log_dir}")
+    print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
+    _check_net(args.net)
+    if args.name == "report":
+        return _run_experiment(args)
+    with _OutputFolder(args.out):
+        return _run_experiment(args)
+
+
+def _run_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo import experiments as ex
     from racooper_sumo.io import write_csv_atomic
 
-    _check_net(args.net)
     out = args.out
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
@@ -484,7 +648,11 @@ def build_parser() -> argparse.ArgumentParser:
             sub.add_argument("--epochs", type=_positive_int, default=8, help="epochs (default 8)")
             sub.add_argument("--batch-size", type=_positive_int, default=8, help="frames a step")
             sub.add_argument("--lr", type=_float, default=2e-3, help="peak learning rate")
-            sub.add_argument("--out", type=Path, help="weights file (default: the shipped one)")
+            sub.add_argument(
+                "--out",
+                type=Path,
+                help="weights file (default runs/detector/detector.pt); `--weights FILE` uses it",
+            )
             sub.add_argument("--resume", action="store_true", help="continue a checkpoint")
         else:
             sub.add_argument("--weights", type=Path, help="weights (default: the shipped ones)")
@@ -504,8 +672,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
     train.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
-    train.add_argument("--out", type=Path, help="policy file (default: the shipped one)")
-    train.add_argument("--log-dir", type=Path, default=Path("runs/hppo"), help="logs, state")
+    train.add_argument(
+        "--out",
+        type=Path,
+        help="policy file (default: racooper_hppo.pt or flat_ppo.zip in --log-dir); "
+        "`run --policy FILE` uses it",
+    )
+    train.add_argument(
+        "--log-dir", type=Path, help="logs and training state (default runs/hppo or runs/flat_ppo)"
+    )
     train.add_argument("--resume", action="store_true", help="continue from --log-dir's state")
     train.add_argument("--weights", type=Path, help="detector weights (default: shipped)")
     train.add_argument(
