@@ -6,11 +6,13 @@ import sys
 
 import numpy as np
 import pandas as pd
+import torch
 
 from racooper_sumo.perception.datasets import V2XSimDataset
 from racooper_sumo.perception.detector import split_by_scene
 from racooper_sumo.rl.flat_ppo import train_flat_ppo
 from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
+from racooper_sumo.rl.policies import load_flat_policy, spec_record
 from racooper_sumo.rl.train import train_racooper
 
 SMALL = HPPOConfig(hidden_sizes=(32, 32), seed=0)
@@ -46,6 +48,56 @@ def test_hppo_training_validates_checkpoints_and_resumes(
     assert len(pd.read_csv(logs / "validation.csv")) == 3
 
 
+def test_resumed_training_reproduces_an_uninterrupted_run_exactly(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path
+):
+    split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
+    kwargs = dict(
+        num_envs=2,
+        val_every=4,
+        hppo=HPPOConfig(hidden_sizes=(16,), update_every_episodes=2, seed=1),
+        detector_path=untrained_detector_path,
+        log=lambda _: None,
+    )
+    data, train, val = tiny_recording, split.train, split.val
+    whole = train_racooper(
+        quick_config, data, train, val, 8, tmp_path / "a.pt", tmp_path / "a", **kwargs
+    )
+    train_racooper(quick_config, data, train, val, 4, tmp_path / "b.pt", tmp_path / "b", **kwargs)
+    resumed = train_racooper(
+        quick_config, data, train, val, 8, tmp_path / "b.pt", tmp_path / "b", resume=True, **kwargs
+    )
+    assert whole.episodes_done == resumed.episodes_done == 8
+    for name, tensor in whole.state_dict().items():
+        assert torch.equal(tensor, resumed.state_dict()[name]), name
+    pd.testing.assert_series_equal(
+        pd.read_csv(tmp_path / "a" / "validation.csv")["racooper_return"],
+        pd.read_csv(tmp_path / "b" / "validation.csv")["racooper_return"],
+    )
+    # The policy file says what it was trained for.
+    assert HPPOAgent.load(tmp_path / "b.pt").env_spec == spec_record(quick_config.channel)
+
+
+def test_training_stops_at_the_episode_target_not_at_a_whole_update_batch(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path
+):
+    split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
+    agent = train_racooper(
+        quick_config,
+        tiny_recording,
+        split.train,
+        split.val,
+        1,
+        tmp_path / "p.pt",
+        tmp_path / "logs",
+        num_envs=1,
+        hppo=HPPOConfig(hidden_sizes=(16,), update_every_episodes=50),
+        detector_path=untrained_detector_path,
+        log=lambda _: None,
+    )
+    assert agent.episodes_done == 1
+
+
 def test_flat_ppo_trains_a_few_updates_and_run_uses_both_policies(
     quick_config, tiny_recording, untrained_detector_path, tmp_path
 ):
@@ -63,6 +115,7 @@ def test_flat_ppo_trains_a_few_updates_and_run_uses_both_policies(
     )
     steps = quick_config.timing.steps_per_period
     assert model.num_timesteps == 20 * steps and flat.is_file()
+    assert load_flat_policy(flat)[1].recorded  # the zip says what it was trained for
     policy = tmp_path / "policy.pt"
     HPPOAgent.from_spaces(model.observation_space, model.action_space, SMALL).save(policy)
     config = tmp_path / "quick.toml"

@@ -1,0 +1,170 @@
+"""What a user types that cannot work ends in one line, exit 2, before any simulation, and
+leaves no output folder; valid input that used to be refused runs.
+
+In process (``cli.main``), not in a subprocess: the cases are many and each is quick.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import stat
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from racooper_sumo.cli import main
+from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY
+
+DETECTOR = DEFAULT_POLICY.parent / "detector.pt"
+
+
+def _files(tmp: Path) -> dict[str, Path]:
+    """Bad files of every kind the options meet."""
+    random_bytes = tmp / "random.bin"
+    random_bytes.write_bytes(os.urandom(4096))
+    truncated = tmp / "truncated.pt"
+    truncated.write_bytes(DEFAULT_POLICY.read_bytes()[:100_000])
+    regular = tmp / "regular_file"
+    regular.write_text("not a folder")
+    tomls = {
+        "bandwidth_inf": "[channel]\nbandwidth_hz = inf\n",
+        "power_nan": "[channel]\npower_levels_dbm = [23, nan]\n",
+        "two_levels": "[channel]\npower_levels_dbm = [23, -100]\n",
+        "four_levels": "[channel]\npower_levels_dbm = [23, 10.5, 0, -100]\n",
+        "five_cavs": "[channel]\nnum_links = 5\n",
+        "one_cav": "[channel]\nnum_links = 1\n",
+        "four_rbs": "[channel]\nnum_rbs = 4\n",
+    }
+    files = {"random": random_bytes, "truncated": truncated, "regular": regular}
+    for name, text in tomls.items():
+        files[name] = tmp / f"{name}.toml"
+        files[name].write_text(text)
+    return files
+
+
+CASES = [
+    # (arguments, fragment of the one line); {name} is a file of _files, {out} the --out folder
+    (["run", "--density", "inf"], "--density"),
+    (["run", "--density", "nan"], "--density"),
+    (["run", "--gap-s", "nan"], "--gap-s"),
+    (["run", "--gap-s", "0"], "--gap-s"),
+    (["run", "--bandwidth-mhz", "inf"], "--bandwidth-mhz"),
+    (["run", "--speed", "-inf"], "--speed"),
+    (["run", "--config", "{bandwidth_inf}"], "channel.bandwidth_hz=inf"),
+    (["run", "--config", "{power_nan}"], "power_levels_dbm"),
+    (["run", "--out", "{regular}"], "exists and is not a folder"),
+    (["run", "--out", "{regular}/below"], "cannot write there"),
+    (["run", "--out", "{tmp}/" + "x" * 300], "cannot write there"),
+    (["run", "--weights", "{random}"], "not a racooper-sumo detector checkpoint"),
+    (["run", "--weights", "{truncated}"], "not a racooper-sumo detector checkpoint"),
+    (["run", "--policy", "{random}", "--methods", "random"], "--policy"),
+    (["run", "--policy", "{truncated}", "--methods", "random"], "--policy"),
+    (["run", "--policy", str(DETECTOR), "--methods", "random"], "--policy"),
+    (["run", "--policy", str(DEFAULT_FLAT_POLICY)], "not a readable HPPO policy"),
+    (["run", "--flat-policy", str(DEFAULT_POLICY)], "not a readable flat PPO policy"),
+    (["run", "--flat-policy", "{random}"], "--flat-policy"),
+    (["run", "--policy", "/nonexistent/policy.pt"], "--policy /nonexistent/policy.pt: not found"),
+    (["run", "--config", "{two_levels}", "--methods", "racooper"], "power levels [23, -100]"),
+    (["run", "--config", "{four_levels}", "--methods", "racooper"], "power levels"),
+    (["run", "--config", "{four_levels}", "--methods", "flat_ppo"], "power levels"),
+    (["run", "--config", "{five_cavs}", "--methods", "racooper"], "configured M=5"),
+    (["run", "--config", "{one_cav}", "--methods", "flat_ppo"], "configured M=1"),
+    (["run", "--config", "{four_rbs}", "--methods", "racooper"], "K=4"),
+    (["run", "--config", "{two_levels}", "--policy", str(DEFAULT_POLICY)], "--policy"),
+    (["train", "--data", "{tmp}", "--resume", "--log-dir", "{tmp}/nolog"], "--resume"),
+    (["train", "--data", "{tmp}", "--episodes", "1"], "--episodes 1"),
+    (["train", "--data", "{tmp}", "--algo", "flat_ppo", "--resume"], "--resume"),
+    (["perception", "train", "--data", "{tmp}", "--resume", "--out", "{out}/d.pt"], "--resume"),
+]
+
+
+@pytest.mark.parametrize("args, fragment", CASES, ids=[" ".join(a) for a, _ in CASES])
+def test_bad_input_is_one_line_exit_2_and_leaves_nothing(args, fragment, tmp_path, capsys):
+    names = {**_files(tmp_path), "tmp": tmp_path, "out": tmp_path / "o"}
+    argv = [a.format(**names) for a in args]
+    if argv[0] == "run" and "--out" not in argv:
+        argv += ["--out", str(tmp_path / "o")]
+    code = main(argv)
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("racooper-sumo: error: ") and fragment in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()
+    assert not (tmp_path / "runs").exists()
+
+
+def test_second_command_into_a_locked_out_folder_is_refused(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    with open(out / ".racooper-sumo.lock", "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code = main(["run", "--methods", "random", "--episodes", "1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "another racooper-sumo command is writing into it" in err
+    assert not (out / "summary.csv").exists()
+
+
+def test_default_training_outputs_go_under_runs_not_into_the_package():
+    from racooper_sumo.cli import build_parser
+
+    args = build_parser().parse_args(["perception", "train", "--data", "d"])
+    assert args.out is None  # resolved to runs/detector/detector.pt by the command
+    train = build_parser().parse_args(["train", "--data", "d"])
+    assert train.out is None and train.log_dir is None  # runs/hppo/racooper_hppo.pt
+
+
+def test_period_150_with_the_default_gap_runs_and_rounds_the_gap(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = main(
+        ["run", "--period-ms", "150", "--methods", "random", "--episodes", "2", "--out", str(out)]
+    )
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "1.95 s apart (--gap-s 2 in whole SUMO steps)" in captured.out
+    assert "AP in percent" in captured.out
+    episodes = pd.read_csv(out / "episodes.csv")
+    assert episodes["sim_time_s"].diff().dropna().round(6).tolist() == [1.95]
+    # Results are readable by others, as a plain open would make them.
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE((out / "summary.csv").stat().st_mode) == 0o666 & ~umask
+    assert not (out / ".racooper-sumo.lock").exists()
+
+
+def test_no_vehicle_in_the_grid_is_an_error_not_ap_zero(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = main(
+        ["run", "--speed", "5", "--methods", "random", "--episodes", "1", "--out", str(out)]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "no vehicle entered the RSU's grid" in err and "--speed" in err
+    assert not out.exists()
+
+
+def test_shipped_policy_for_another_configuration_is_left_out_with_a_note(tmp_path, capsys):
+    from racooper_sumo.config import ChannelConfig
+    from racooper_sumo.rl.policies import load_learned
+
+    learned = load_learned(channel=ChannelConfig(power_levels_dbm=(23.0, -100.0)))
+    assert learned.factories == {}
+    assert set(learned.left_out) == {"racooper", "flat_ppo"}
+    assert "power levels [23, 10.5, -100] dBm" in learned.left_out["racooper"]
+    assert set(load_learned(channel=ChannelConfig()).factories) == {"racooper", "flat_ppo"}
+
+
+def test_safe_flat_policy_load_acts_like_sb3s_own_load():
+    import numpy as np
+    from stable_baselines3 import PPO
+
+    from racooper_sumo.rl.policies import load_flat_policy
+
+    safe, spec = load_flat_policy(DEFAULT_FLAT_POLICY)
+    trusted = PPO.load(DEFAULT_FLAT_POLICY, device="cpu")  # shipped: trusted, may unpickle
+    assert (spec.num_links, spec.num_rbs, len(spec.power_levels_dbm)) == (4, 2, 3)
+    obs = np.random.default_rng(0).normal(size=(64, 21)).astype(np.float32)
+    np.testing.assert_array_equal(
+        safe.predict(obs, deterministic=True)[0], trusted.predict(obs, deterministic=True)[0]
+    )
