@@ -13,6 +13,7 @@ The two bounds need no channel: ``rsu_alone`` (nothing delivered) and ``all_feat
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -40,6 +41,17 @@ EPISODE_GAP_S = 2.0
 
 WANTED_GAIN = 0.1
 """A cell is wanted from a CAV when its gain G_m^1 (Eq. 5) at the period's start is >= this."""
+
+
+def method_rng(method_seq: np.random.SeedSequence, episode: int, name: str) -> np.random.Generator:
+    """The stream of method ``name`` in ``episode``: keyed by (run seed, episode, name) only,
+    so a method draws the same numbers whichever other methods share the run."""
+    name_key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
+    return np.random.default_rng(
+        np.random.SeedSequence(
+            method_seq.entropy, spawn_key=(*method_seq.spawn_key, episode, name_key)
+        )
+    )
 
 
 def make_allocators(
@@ -104,8 +116,9 @@ def run_episodes(
     (`TrafficConfig.sumo_step_ms`, by default the period).
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
-    stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
-    same table.
+    stream, the LiDAR noise and the methods' root, from which each method's stream in each
+    episode is keyed by (episode, method name) (`method_rng`): the same seed gives the same
+    table, and a method's numbers do not depend on which other methods share the run.
     """
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
@@ -187,8 +200,8 @@ def _allocate_period(
     dict per method, step and CAV is appended (rate and remaining value v_m^t before the step)."""
     num = len(allocating)
     periods.start(range(num), [period] * num, _repeat(encoded, num), [gt] * num)
-    for name, seq in zip(allocating, method_seq.spawn(num), strict=True):
-        allocators[name].reset(np.random.default_rng(seq))
+    for name in allocating:
+        allocators[name].reset(method_rng(method_seq, base["episode"], name))
     num_links = period.link_mask.shape[0]
     done = np.zeros(num, dtype=bool)
     steps_run = np.zeros(num, dtype=np.int64)
