@@ -2,7 +2,8 @@
 
 - channel sub-steps per second: fading update (Eq. 10) and rates (Eq. 11-12) for a batch of
   environments of M links and K RBs, counted as environment sub-steps per second;
-- Max Rate decisions per second (the exhaustive (K P)^M search);
+- Max Rate decisions per second (the exhaustive (K P)^M search), and the time of one decision
+  against M and K (coordinate ascent beyond the exhaustive range);
 - SUMO periods per second on the given net with the configured traffic (libsumo, in process).
 """
 
@@ -53,27 +54,43 @@ def channel_substeps_per_s(config: SimConfig, batch: int, seconds: float) -> flo
     return _rate(work, seconds)
 
 
-def max_rate_decisions_per_s(config: SimConfig, seconds: float) -> float:
+def max_rate_decisions_per_s(
+    config: SimConfig, seconds: float, num_links: int | None = None, num_rbs: int | None = None
+) -> float:
+    """Max Rate decisions per second on random CSI, at the configured M and K or the given
+    ones (exhaustive search while (K P)^M is small, coordinate ascent beyond)."""
     from racooper_sumo.rl.allocators import AllocationContext, MaxRateAllocator
 
     rng = np.random.default_rng(0)
     channel = config.channel
-    context = AllocationContext(
-        gain_lin=10 ** (rng.uniform(-120, -80, size=(channel.num_links, channel.num_rbs)) / 10),
-        large_scale_gain_db=np.full(channel.num_links, -100.0),
-        remaining_value=np.ones(channel.num_links),
-        link_mask=np.ones(channel.num_links, dtype=bool),
-        power_levels_w=dbm_to_w(np.array(channel.power_levels_dbm)),
-        noise_w=float(dbm_to_w(channel.noise_dbm)),
-        rb_bandwidth_hz=channel.rb_bandwidth_hz,
-    )
+    num_links = num_links or channel.num_links
+    num_rbs = num_rbs or channel.num_rbs
+    contexts = [
+        AllocationContext(
+            gain_lin=10 ** (rng.uniform(-120, -80, size=(num_links, num_rbs)) / 10),
+            large_scale_gain_db=np.full(num_links, -100.0),
+            remaining_value=np.ones(num_links),
+            link_mask=np.ones(num_links, dtype=bool),
+            power_levels_w=dbm_to_w(np.array(channel.power_levels_dbm)),
+            noise_w=float(dbm_to_w(channel.noise_dbm)),
+            rb_bandwidth_hz=channel.bandwidth_hz / num_rbs,
+        )
+        for _ in range(16)
+    ]
     allocator = MaxRateAllocator()
+    allocator.reset(np.random.default_rng(1))
+    count = [0]
 
     def work() -> int:
-        allocator.allocate(context)
+        allocator.allocate(contexts[count[0] % len(contexts)])
+        count[0] += 1
         return 1
 
     return _rate(work, seconds)
+
+
+MAX_RATE_SIZES = ((4, 2), (8, 2), (8, 4), (16, 4), (16, 8))
+"""(M, K) at which `bench` times a Max Rate decision."""
 
 
 def sumo_periods_per_s(config: SimConfig, net_path: Path, seconds: float) -> tuple[float, float]:
@@ -100,6 +117,10 @@ def run_benchmarks(config: SimConfig, net_path: Path, seconds: float = 2.0) -> N
         rate = channel_substeps_per_s(config, batch, seconds)
         print(f"  batch {batch:>5} envs: {rate:>12,.0f} env sub-steps/s")
     print(f"max rate search: {max_rate_decisions_per_s(config, seconds):,.0f} decisions/s")
+    budget = max(seconds / 4, 0.2)
+    for num_links, num_rbs in MAX_RATE_SIZES:
+        rate = max_rate_decisions_per_s(config, budget, num_links, num_rbs)
+        print(f"  max rate, M={num_links:>2}, K={num_rbs}: {1e3 / rate:6.2f} ms/decision")
     rate, vehicles = sumo_periods_per_s(config, net_path, seconds)
     print(
         f"sumo: {rate:,.1f} periods/s on {net_path.name} "

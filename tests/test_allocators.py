@@ -5,14 +5,18 @@ import itertools
 import numpy as np
 import pytest
 
+from racooper_sumo.phy.rates import link_rates_bps
 from racooper_sumo.phy.units import dbm_to_w
 from racooper_sumo.rl.allocators import (
+    BASELINES,
+    EXHAUSTIVE_MAX_ACTIONS,
     NO_RB,
     AllocationContext,
     MaxFeaturesAllocator,
     MaxRateAllocator,
     RandomAllocator,
     ValueWeightedMaxRateAllocator,
+    coordinate_ascent,
     joint_actions,
 )
 
@@ -129,3 +133,66 @@ def test_value_weighted_max_rate_equals_brute_force(seed):
     allocation = ValueWeightedMaxRateAllocator().allocate(_context(gain_lin, remaining=value))
     achieved = weighted(allocation.rb_index, POWERS_W[allocation.power_index])
     assert achieved == pytest.approx(best, rel=1e-9)
+
+
+SEARCH_SIZES = [(4, 2), (5, 2), (4, 3), (3, 8)]
+
+
+@pytest.mark.parametrize("num_links, num_rbs", SEARCH_SIZES)
+def test_coordinate_ascent_finds_the_exhaustive_optimum_on_small_cases(num_links, num_rbs):
+    """The documented bound of the search used beyond the exhaustive range: on 60 draws per
+        size the exhaustive optimum in at least 95% and within 1% of it in every one (measured on
+    300 draws per size: 99-100% exact, worst 0.994)."""
+    draws, exact, worst = 60, 0, 1.0
+    for seed in range(draws):
+        rng = np.random.default_rng(seed)
+        gain_lin = 10 ** (rng.uniform(-115, -85, size=(num_links, num_rbs)) / 10)
+        weight = np.ones(num_links) if seed % 2 else rng.uniform(0, 10, num_links)
+        # Reference: every joint action through phy.rates (not the search's own scorer).
+        rb_all, power_all = joint_actions(num_links, num_rbs, len(POWERS_W))
+        best = (
+            link_rates_bps(gain_lin[None], rb_all, POWERS_W[power_all], NOISE_W, RB_HZ) @ weight
+        ).max()
+        rb, power = coordinate_ascent(
+            gain_lin, POWERS_W, NOISE_W, RB_HZ, weight, np.random.default_rng(seed)
+        )
+        got = float(link_rates_bps(gain_lin, rb, POWERS_W[power], NOISE_W, RB_HZ) @ weight)
+        exact += got >= best * (1 - 1e-6)
+        worst = min(worst, got / best)
+    assert exact >= 0.95 * draws
+    assert worst >= 0.99
+
+
+def test_max_rate_switches_to_the_search_beyond_the_exhaustive_range():
+    rng = np.random.default_rng(7)
+    gain_lin = 10 ** (rng.uniform(-115, -85, size=(16, 8)) / 10)
+    assert (8 * 3) ** 16 > EXHAUSTIVE_MAX_ACTIONS
+    allocator = MaxRateAllocator()
+    allocator.reset(np.random.default_rng(0))
+    allocation = allocator.allocate(_context(gain_lin))
+    achieved = _sum_rate_by_hand(gain_lin, allocation.rb_index, POWERS_W[allocation.power_index])
+    # A local optimum: no single link does better by changing its RB or power alone.
+    for m in range(16):
+        for k in range(8):
+            for p in range(3):
+                rb, power = allocation.rb_index.copy(), allocation.power_index.copy()
+                rb[m], power[m] = k, p
+                assert _sum_rate_by_hand(gain_lin, rb, POWERS_W[power]) <= achieved * (1 + 1e-9)
+    # Every link at full power on its best RB (one of the starts) does no better.
+    start = _sum_rate_by_hand(gain_lin, gain_lin.argmax(axis=1), np.full(16, POWERS_W[0]))
+    assert achieved >= start
+
+
+@pytest.mark.parametrize("name", ["random", "max_rate", "max_features", "weighted_max_rate"])
+def test_every_baseline_allocates_at_sixteen_cavs_and_eight_rbs(name):
+    rng = np.random.default_rng(3)
+    gain_lin = 10 ** (rng.uniform(-115, -85, size=(16, 8)) / 10)
+    mask = np.ones(16, bool)
+    mask[[3, 11]] = False
+    allocator = BASELINES[name]()
+    allocator.reset(np.random.default_rng(0))
+    allocation = allocator.allocate(_context(gain_lin, rng.uniform(0, 50, 16), mask))
+    assert allocation.rb_index.shape == allocation.power_index.shape == (16,)
+    assert set(allocation.rb_index[~mask]) == {NO_RB}
+    assert ((allocation.rb_index >= NO_RB) & (allocation.rb_index < 8)).all()
+    assert ((allocation.power_index >= 0) & (allocation.power_index < 3)).all()

@@ -168,3 +168,16 @@ def test_safe_flat_policy_load_acts_like_sb3s_own_load():
     np.testing.assert_array_equal(
         safe.predict(obs, deterministic=True)[0], trusted.predict(obs, deterministic=True)[0]
     )
+
+
+def test_baselines_run_at_eight_cavs_and_four_rbs(tmp_path, capsys):
+    """M = 8, K = 4 ran out of memory in Max Rate's exhaustive search."""
+    config = tmp_path / "m8.toml"
+    config.write_text("[channel]\nnum_links = 8\nnum_rbs = 4\n")
+    out = tmp_path / "o"
+    methods = "random,max_rate,max_features,weighted_max_rate"
+    code = main(["run", "--config", str(config), "--methods", methods, "--episodes", "1",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    summary = pd.read_csv(out / "summary.csv").set_index("method")
+    assert summary.loc["max_rate", "sum_rate_mbps"] >= summary.loc["random", "sum_rate_mbps"]

@@ -7,7 +7,9 @@ RACooper agent implements the same interface, so every method runs through one e
 Baselines (paper Section V-A):
 - Random: each link draws an RB and a power level uniformly.
 - Max Rate: exhaustive search over every RB x power choice of every link, (K P)^M joint
-  actions (1296 at M=4, K=2, P=3), all evaluated in one vectorised call of Eq. (12).
+  actions (1296 at M=4, K=2, P=3), all evaluated in one vectorised call of Eq. (12), while
+  that is cheap (`EXHAUSTIVE_MAX_ACTIONS`); beyond (M up to 16, K up to 8), coordinate ascent
+  from several starts (`coordinate_ascent`, its gap to the optimum measured in the tests).
 - Max Features: the K links with most remaining value, one per RB, at the maximum power;
   the other links stay silent.
 """
@@ -121,41 +123,180 @@ def joint_rates_bps(context: AllocationContext) -> tuple[np.ndarray, np.ndarray,
     return rates_bps, rb_index, power_index
 
 
-def _best_joint(context: AllocationContext, score: np.ndarray, rb_index, power_index) -> Allocation:
-    best = int(np.argmax(score))
-    allocation = Allocation(rb_index=rb_index[best].copy(), power_index=power_index[best].copy())
-    return _silence_padded(allocation, context.link_mask)
+EXHAUSTIVE_MAX_ACTIONS = 2000
+"""Max Rate searches every joint action while (K P)^M_active is at most this (1296 at M = 4,
+K = 2, P = 3: the paper's defaults, under 1 ms a decision), else `coordinate_ascent`."""
+
+SEARCH_RESTARTS = 6
+"""Starts of the coordinate ascent: two greedy ones and the rest drawn from the method's stream."""
+
+
+def coordinate_ascent(
+    gain_lin: np.ndarray,
+    power_levels_w: np.ndarray,
+    noise_w: float,
+    rb_bandwidth_hz: float,
+    weight: np.ndarray,
+    rng: np.random.Generator,
+    restarts: int = SEARCH_RESTARTS,
+    max_sweeps: int = 50,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Maximise sum_m weight_m R_m over every link's (RB, power) by coordinate ascent.
+
+    From each start, links in turn take their best (RB, power) with the others fixed, until a
+    whole sweep changes nothing: a local optimum in which no single link can do better. Starts:
+    every link at maximum power on its best RB; the K strongest links (by weight x gain) alone
+    on their own RBs at maximum power, the rest at minimum power; then random ones from ``rng``.
+    Besides a link's own (RB, power), two compound moves escape the commonest traps: taking an
+    RB while muting the links on it, and trading RBs with another link. All starts advance
+    together, batched. Against the exhaustive search (300 random draws at each of M, K = 4, 2;
+    5, 2; 4, 3; 6, 2; 3, 8): the same optimum in 99-100% of draws, never below 0.994 of it
+    (the tests hold >= 95% and >= 0.99). About 9 ms a decision at M = 16, K = 8 (`bench`).
+    Returns RB and power indices [M] of the best start's optimum.
+    """
+    num_links, num_rbs = gain_lin.shape
+    num_powers = len(power_levels_w)
+    top, low = int(np.argmax(power_levels_w)), int(np.argmin(power_levels_w))
+    choice_rb = np.repeat(np.arange(num_rbs), num_powers)
+    choice_power = np.tile(np.arange(num_powers), num_rbs)
+    rb = rng.integers(0, num_rbs, size=(max(restarts, 2), num_links))
+    power = rng.integers(0, num_powers, size=rb.shape)
+    rb[0], power[0] = np.argmax(gain_lin, axis=1), top
+    strength = weight[:, None] * gain_lin
+    rb[1], power[1] = np.argmax(gain_lin, axis=1), low
+    free = np.ones(num_rbs, dtype=bool)
+    for link in np.argsort(-strength.max(axis=1), kind="stable")[:num_rbs]:
+        k = int(np.argmax(np.where(free, strength[link], -np.inf)))
+        rb[1, link], power[1, link], free[k] = k, top, False
+    starts, choices = len(rb), len(choice_rb)
+
+    # sum_m weight_m R_m (Eq. 11-12) of N joint actions [N, M] in O(N M): each RB's received
+    # total once, a link's interference is that total less its own signal; the received
+    # power of every (link, power, RB) is looked up in one table.
+    signal_table = (power_levels_w[None, :, None] * gain_lin[:, None, :]).ravel()
+    link_offset = np.arange(num_links) * num_powers * num_rbs
+    rate_scale = rb_bandwidth_hz / np.log(2.0)
+
+    def score(rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
+        signal_w = signal_table[link_offset + power_index * num_rbs + rb_index]
+        slot = (np.arange(len(rb_index)) * num_rbs)[:, None] + rb_index
+        totals_w = np.bincount(slot.ravel(), signal_w.ravel(), minlength=len(rb_index) * num_rbs)
+        interference_w = np.maximum(totals_w[slot] - signal_w, 0.0)
+        return np.log1p(signal_w / (interference_w + noise_w)) @ weight * rate_scale
+
+    current = score(rb, power)
+    others = np.arange(num_links)
+    plain = np.concatenate([choice_rb, choice_rb]), np.concatenate([choice_power, choice_power])
+    live = np.arange(starts)  # starts not yet at a local optimum
+    for _ in range(max_sweeps):
+        moved = np.zeros(starts, dtype=bool)
+        for link in range(num_links):
+            r, p = rb[live], power[live]
+            # Each (RB, power) of this link, alone, and evicting: the other links on that RB
+            # at minimum power (an RB changes hands in one move).
+            trial_rb = np.repeat(r[:, None, :], 2 * choices, axis=1)
+            trial_power = np.repeat(p[:, None, :], 2 * choices, axis=1)
+            trial_rb[:, :, link], trial_power[:, :, link] = plain
+            evicted = trial_rb[:, choices:] == choice_rb[None, :, None]
+            evicted[:, :, link] = False
+            trial_power[:, choices:][evicted] = low
+            # And this link trading RBs with each other link (powers kept).
+            swap_rb = np.repeat(r[:, None, :], num_links, axis=1)
+            swap_rb[:, :, link] = r
+            swap_rb[:, others, others] = r[:, link, None]
+            trial_rb = np.concatenate([trial_rb, swap_rb], axis=1)
+            trial_power = np.concatenate(
+                [trial_power, np.repeat(p[:, None, :], num_links, axis=1)], axis=1
+            )
+            trial = score(
+                trial_rb.reshape(-1, num_links), trial_power.reshape(-1, num_links)
+            ).reshape(len(live), -1)
+            best = np.argmax(trial, axis=1)
+            rows = np.arange(len(live))
+            better = trial[rows, best] > current[live] * (1 + 1e-9)
+            if better.any():
+                ids = live[better]
+                rb[ids] = trial_rb[rows, best][better]
+                power[ids] = trial_power[rows, best][better]
+                current[ids] = trial[rows, best][better]
+                moved[ids] = True
+        live = np.flatnonzero(moved)
+        if live.size == 0:
+            break
+    winner = int(np.argmax(current))
+    return rb[winner].copy(), power[winner].copy()
+
+
+def _search(context: AllocationContext, weight: np.ndarray, rng: np.random.Generator):
+    """The (RB, power) of every link maximising sum_m weight_m R_m on the decision-time CSI:
+    exhaustive over the real links' joint actions while cheap, else `coordinate_ascent`.
+    Padded links neither count nor interfere: they are left out and stay silent."""
+    num_links, num_rbs = context.gain_lin.shape
+    num_powers = len(context.power_levels_w)
+    active = np.flatnonzero(context.link_mask)
+    rb_out = np.full(num_links, NO_RB, dtype=np.int64)
+    power_out = np.zeros(num_links, dtype=np.int64)
+    if active.size == 0:
+        return Allocation(rb_out, power_out)
+    gain = context.gain_lin[active]
+    if (num_rbs * num_powers) ** active.size <= EXHAUSTIVE_MAX_ACTIONS:
+        rb_index, power_index = joint_actions(active.size, num_rbs, num_powers)
+        rates_bps = link_rates_bps(
+            gain[None],
+            rb_index,
+            context.power_levels_w[power_index],
+            context.noise_w,
+            context.rb_bandwidth_hz,
+        )
+        best = int(np.argmax(rates_bps @ weight[active]))
+        rb, power = rb_index[best], power_index[best]
+    else:
+        rb, power = coordinate_ascent(
+            gain,
+            context.power_levels_w,
+            context.noise_w,
+            context.rb_bandwidth_hz,
+            weight[active],
+            rng,
+        )
+    rb_out[active], power_out[active] = rb, power
+    return Allocation(rb_out, power_out)
 
 
 class MaxRateAllocator:
-    """Max Rate: the joint RB x power choice of highest sum rate on the decision-time CSI."""
+    """Max Rate: the joint RB x power choice of highest sum rate on the decision-time CSI
+    (exhaustive while (K P)^M is small, coordinate ascent beyond: see `_search`)."""
 
     name = "max_rate"
 
+    def __init__(self) -> None:
+        self._rng = np.random.default_rng(0)
+
     def reset(self, rng: np.random.Generator) -> None:
-        del rng
+        self._rng = rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        rates_bps, rb_index, power_index = joint_rates_bps(context)
-        return _best_joint(context, rates_bps.sum(axis=-1), rb_index, power_index)
+        return _search(context, np.ones(len(context.link_mask)), self._rng)
 
 
 class ValueWeightedMaxRateAllocator:
     """Value-weighted Max Rate: the joint choice maximising sum_m v_m R_m on decision-time CSI.
 
-    A stronger heuristic than Max Rate: the same exhaustive search, but each link's rate counts
-    as much as the value v_m^t (Eq. 19) the RSU still expects from it.
+    A stronger heuristic than Max Rate: the same search, but each link's rate counts as much as
+    the value v_m^t (Eq. 19) the RSU still expects from it.
     """
 
     name = "weighted_max_rate"
 
+    def __init__(self) -> None:
+        self._rng = np.random.default_rng(0)
+
     def reset(self, rng: np.random.Generator) -> None:
-        del rng
+        self._rng = rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        rates_bps, rb_index, power_index = joint_rates_bps(context)
         value = np.where(context.link_mask, context.remaining_value, 0.0)
-        return _best_joint(context, rates_bps @ value, rb_index, power_index)
+        return _search(context, np.asarray(value, dtype=np.float64), self._rng)
 
 
 class MaxFeaturesAllocator:

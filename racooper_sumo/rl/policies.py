@@ -140,10 +140,15 @@ def check_spec(spec: PolicySpec, channel: ChannelConfig, what: str) -> None:
         and spec.observation == wanted.observation
     )
     if not same:
+        layouts = (
+            f" (observation {spec.observation} vs {wanted.observation})"
+            if spec.observation != wanted.observation
+            else ""
+        )
         raise ValueError(
-            f"{what}: trained for {spec.describe()}, observation {spec.observation}; "
-            f"configured {wanted.describe()}, observation {wanted.observation}; train one for "
-            "this configuration (`racooper-sumo train`) or leave the method out of --methods"
+            f"{what}: trained for {spec.describe()}, configured {wanted.describe()}{layouts}; "
+            "train one for this configuration (`racooper-sumo train`) or leave the method out "
+            "of --methods"
         )
 
 
