@@ -114,3 +114,50 @@ def test_batched_env_autoresets_in_the_same_step(
     assert np.allclose(obs[:, -1], 0.0)  # already the next episodes' first obs
     assert np.isfinite(infos["episode_return"]).all()
     batched.close()
+
+
+def test_import_registers_the_env_without_loading_torch():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium, racooper_sumo; "
+        "print('racooper_sumo/RACooper-v0' in gymnasium.registry, 'torch' in sys.modules)"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.stdout.split() == ["True", "False"], result.stderr
+
+
+def test_live_env_passes_check_env_with_a_second_live_env_in_the_process(
+    quick_config, untrained_detector_path
+):
+    """check_env makes a second env from the spec while the first is open: libsumo holds one
+    simulation per process, so the second runs its SUMO in a worker process."""
+    made = gym.make(ENV_ID, config=quick_config, detector_path=untrained_detector_path)
+    try:
+        check_env(made.unwrapped, skip_render_check=True)
+        second = gym.make(ENV_ID, config=quick_config, detector_path=untrained_detector_path)
+        first_obs, _ = made.reset(seed=3)
+        second_obs, _ = second.reset(seed=3)
+        np.testing.assert_allclose(first_obs, second_obs, rtol=1e-4, atol=1e-4)
+        second.close()
+    finally:
+        made.close()
+
+
+def test_sb3_make_vec_env_with_four_live_envs_steps(quick_config, untrained_detector_path):
+    from stable_baselines3.common.env_util import make_vec_env
+
+    kwargs = {"config": quick_config, "detector_path": untrained_detector_path}
+    vec = make_vec_env(ENV_ID, n_envs=4, seed=0, env_kwargs=kwargs)
+    try:
+        obs = vec.reset()
+        assert obs.shape == (4, vec.observation_space.shape[0])
+        for _ in range(3):
+            actions = np.stack([vec.action_space.sample() for _ in range(4)])
+            obs, rewards, dones, _ = vec.step(actions)
+            assert np.isfinite(obs).all() and np.isfinite(rewards).all()
+        # Each env runs its own SUMO from its own seed: their first scenes differ.
+        assert len({tuple(np.round(o, 4)) for o in vec.reset()}) > 1
+    finally:
+        vec.close()

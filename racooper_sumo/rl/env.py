@@ -23,6 +23,7 @@ changed vehicle).
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -101,6 +102,131 @@ class LiveFrames:
 
     def close(self) -> None:
         self.scenes.close()
+
+
+def _send(conn, message) -> None:
+    # Plain pickle, not multiprocessing's: torch's reductions for it pass tensors as shared
+    # memory handles that only a multiprocessing child may open.
+    conn.send_bytes(pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _recv(conn):
+    return pickle.loads(conn.recv_bytes())
+
+
+def live_worker_main(fd: int) -> None:
+    """Entry of a worker process hosting one `LiveFrames` over the connection on ``fd``:
+    libsumo runs one simulation per process, so a second live environment in a process gets
+    its SUMO (and its perception) here. First message: what to build; then commands."""
+    from multiprocessing.connection import Connection
+
+    from racooper_sumo.perception.model import BevDetector
+
+    torch.set_num_threads(1)
+    conn = Connection(fd)
+    config, net_path, perception, features, weights = _recv(conn)
+    detector = BevDetector(perception, features)
+    detector.load_state_dict(weights)
+    detector.eval()
+    frames: LiveFrames | None = None
+    try:
+        while True:
+            command, argument = _recv(conn)
+            if command == "close":
+                break
+            try:
+                if command == "restart":
+                    if frames is not None:
+                        frames.close()
+                    frames = LiveFrames(config, net_path, detector, argument)
+                    _send(conn, ("ok", None))
+                else:
+                    frame = frames.next()
+                    encoded = tuple(t.numpy() for t in frame.encoded)
+                    fields = [getattr(frame, name) for name in _PeriodFrame.__slots__]
+                    _send(conn, ("ok", (fields, encoded)))
+            except Exception as exc:  # reported in the parent, which raises it
+                _send(conn, ("error", f"{type(exc).__name__}: {exc}"))
+    except (EOFError, KeyboardInterrupt):
+        pass
+    finally:
+        if frames is not None:
+            frames.close()
+
+
+class LiveFramesWorker:
+    """`LiveFrames` in a worker process, with the same ``next`` / ``close``;
+    ``restart(seed_seq)`` starts its SUMO over from a seed.
+
+    The worker is a fresh interpreter (``python -c``), not a multiprocessing child, so the
+    caller's script needs no ``if __name__ == "__main__"`` guard; the two talk over a socket
+    pair with multiprocessing's pickling connection.
+    """
+
+    def __init__(self, config: SimConfig, net_path: Path, detector) -> None:
+        import socket
+        import subprocess
+        import sys
+        from multiprocessing.connection import Connection
+
+        parent, child = socket.socketpair()
+        code = (
+            f"from racooper_sumo.rl.env import live_worker_main; live_worker_main({child.fileno()})"
+        )
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", code], pass_fds=(child.fileno(),), close_fds=True
+        )
+        child.close()
+        self._conn = Connection(parent.detach())
+        weights = {k: v.detach().cpu() for k, v in detector.state_dict().items()}
+        _send(self._conn, (config, Path(net_path), detector.perception, detector.features, weights))
+
+    def _call(self, command: str, argument=None):
+        if self._process is None:
+            raise RuntimeError("this live frame worker is closed")
+        try:
+            _send(self._conn, (command, argument))
+            status, payload = _recv(self._conn)
+        except (EOFError, OSError):
+            raise RuntimeError(
+                f"live frame worker (pid {self._process.pid}) ended unexpectedly"
+            ) from None
+        if status == "error":
+            raise RuntimeError(f"live frame worker: {payload}")
+        return payload
+
+    def restart(self, seed_seq: np.random.SeedSequence) -> None:
+        self._call("restart", seed_seq)
+
+    def next(self) -> _PeriodFrame:
+        fields, encoded = self._call("next")
+        values = dict(zip(_PeriodFrame.__slots__, fields, strict=True))
+        values["encoded"] = EncodedBatch(*(torch.from_numpy(a) for a in encoded))
+        return _PeriodFrame(**values)
+
+    def close(self) -> None:
+        if self._process is None:
+            return
+        try:
+            _send(self._conn, ("close", None))
+        except OSError:
+            pass
+        try:
+            self._process.wait(timeout=10)
+        except Exception:  # noqa: BLE001 (a stuck worker is killed)
+            self._process.kill()
+            self._process.wait()
+        self._conn.close()
+        self._process = None
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def _sumo_running_here() -> bool:
+    import libsumo
+
+    return bool(libsumo.simulation.isLoaded())
 
 
 class RecordedFrames:
@@ -205,8 +331,11 @@ class BatchedRACooperEnv:
     Vector-env API with same-step autoreset (gymnasium's AutoresetMode.SAME_STEP): when an
     episode ends in `step`, the returned observation is already the next episode's first one
     and ``infos["final_obs"][i]`` holds the last one. Environment i plays its own frames: with
-    a recording, frames ``indices[i * len / N:]`` onwards in order; live, its own SUMO stream is
-    not possible (libsumo: one simulation per process), so live frames are dealt round-robin.
+    a recording, frames ``indices[i * len / N:]`` onwards in order; live, the N environments
+    share one SUMO run, its periods dealt round-robin. libsumo runs one simulation per process:
+    the first live environment of a process runs SUMO in it, every later one (while the first
+    is open) in a worker process of its own (`LiveFramesWorker`), so several live environments,
+    gymnasium's ``check_env`` and stable-baselines3's ``make_vec_env`` work in one process.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
@@ -236,6 +365,7 @@ class BatchedRACooperEnv:
         self.source, self.indices = source, indices
         self.sources: list = []
         self._recorded: RecordedFrames | None = None
+        self._live: LiveFrames | LiveFramesWorker | None = None
         self.reseed(config.seed if seed is None else seed)
         self.periods = CollaborativePeriods(
             config,
@@ -252,10 +382,17 @@ class BatchedRACooperEnv:
         config = self.config
         frame_seq, channel_seq = np.random.SeedSequence(seed).spawn(2)
         if _is_live(self.source):
-            self.close()
             net = BUNDLED_NET if str(self.source) == "live" else Path(self.source)
-            shared = LiveFrames(config, net, self.detector, frame_seq)
-            self.sources = [shared] * self.num_envs
+            if isinstance(self._live, LiveFramesWorker):
+                self._live.restart(frame_seq)
+            else:
+                self.close()
+                if _sumo_running_here():  # another live env holds this process's libsumo
+                    self._live = LiveFramesWorker(config, net, self.detector)
+                    self._live.restart(frame_seq)
+                else:
+                    self._live = LiveFrames(config, net, self.detector, frame_seq)
+            self.sources = [self._live] * self.num_envs
         else:
             # The frames and their cached encodings stay: only the cursors restart.
             if self._recorded is None:
@@ -342,6 +479,7 @@ class BatchedRACooperEnv:
             source.close()
         self.sources = []
         self._recorded = None
+        self._live = None
 
 
 class RACooperEnv(gym.Env):
