@@ -328,7 +328,7 @@ class SumoMobility:
                 "libsumo runs one simulation per process; close the other or use a separate process"
             )
         if self.work_dir is None:
-            self._tmp = tempfile.TemporaryDirectory(prefix="racooper_sumo_")
+            self._tmp = route_temp_dir()
             route_dir = Path(self._tmp.name)
         else:
             route_dir = self.work_dir
@@ -433,3 +433,28 @@ class SumoMobility:
         if self._tmp is not None:
             self._tmp.cleanup()
             self._tmp = None
+
+
+ROUTE_DIR_PREFIX = "racooper_sumo_"
+
+
+def route_temp_dir() -> tempfile.TemporaryDirectory:
+    """A temporary folder for a simulation's route file, named after this process
+    (``racooper_sumo_<pid>_...``). Folders left by processes that no longer run (killed with
+    SIGKILL, where no clean-up can run) are removed first; SIGTERM is handled by the command
+    line, which exits through the normal clean-up."""
+    import os
+    import shutil
+
+    root = Path(tempfile.gettempdir())
+    for stale in root.glob(f"{ROUTE_DIR_PREFIX}*_*"):
+        pid_text = stale.name[len(ROUTE_DIR_PREFIX) :].split("_", 1)[0]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            shutil.rmtree(stale, ignore_errors=True)
+        except PermissionError:
+            pass  # another user's live process
+    return tempfile.TemporaryDirectory(prefix=f"{ROUTE_DIR_PREFIX}{os.getpid()}_")

@@ -181,3 +181,47 @@ def test_baselines_run_at_eight_cavs_and_four_rbs(tmp_path, capsys):
     assert code == 0, capsys.readouterr().err
     summary = pd.read_csv(out / "summary.csv").set_index("method")
     assert summary.loc["max_rate", "sum_rate_mbps"] >= summary.loc["random", "sum_rate_mbps"]
+
+
+def test_sigterm_removes_the_route_folder_and_the_unfinished_out(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import tempfile
+    import time
+
+    out = tmp_path / "o"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "racooper_sumo.cli", "run", "--methods", "random",
+         "--episodes", "50", "--out", str(out)],
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    pattern = f"racooper_sumo_{process.pid}_*"
+    deadline = time.monotonic() + 120
+    while not list(Path(tempfile.gettempdir()).glob(pattern)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert list(Path(tempfile.gettempdir()).glob(pattern)), "SUMO never started"
+    process.send_signal(signal.SIGTERM)
+    process.wait(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM
+    assert not list(Path(tempfile.gettempdir()).glob(pattern))
+    assert not out.exists()
+
+
+def test_route_folders_of_killed_processes_are_swept(tmp_path):
+    import subprocess
+    import sys
+    import tempfile
+
+    from racooper_sumo.mobility import route_temp_dir
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()  # fmt: skip
+    stale = Path(tempfile.mkdtemp(prefix=f"racooper_sumo_{dead}_"))
+    (stale / "traffic.rou.xml").write_text("<routes/>")
+    mine = route_temp_dir()
+    try:
+        assert not stale.exists()
+        assert Path(mine.name).name.startswith(f"racooper_sumo_{os.getpid()}_")
+    finally:
+        mine.cleanup()

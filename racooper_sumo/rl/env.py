@@ -118,10 +118,15 @@ def live_worker_main(fd: int) -> None:
     """Entry of a worker process hosting one `LiveFrames` over the connection on ``fd``:
     libsumo runs one simulation per process, so a second live environment in a process gets
     its SUMO (and its perception) here. First message: what to build; then commands."""
+    import signal
     from multiprocessing.connection import Connection
 
     from racooper_sumo.perception.model import BevDetector
 
+    def _stop(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)  # through the finally below: SUMO closed, temp removed
+
+    signal.signal(signal.SIGTERM, _stop)
     torch.set_num_threads(1)
     conn = Connection(fd)
     config, net_path, perception, features, weights = _recv(conn)
