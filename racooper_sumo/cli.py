@@ -164,6 +164,16 @@ def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
         "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
     )
     parser.add_argument("--seed", type=int, help="seed of every random stream (default 0)")
+    _add_rsu_junction(parser)
+
+
+def _add_rsu_junction(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--rsu-junction",
+        metavar="ID",
+        help="junction the RSU stands at (default: the one with most incoming edges; "
+        "`scenario info` lists them)",
+    )
 
 
 def _sim_config(args: argparse.Namespace) -> SimConfig:
@@ -181,25 +191,28 @@ def _sim_config(args: argparse.Namespace) -> SimConfig:
         overrides.setdefault("timing", {})["period_ms"] = args.period_ms
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.rsu_junction is not None:
+        overrides.setdefault("traffic", {})["rsu_junction"] = args.rsu_junction
     return with_overrides(config, overrides)
 
 
-def _check_net(path: Path) -> None:
-    """Read the net now (a fraction of a second) so a bad one is refused before anything runs."""
+def _check_net(path: Path, rsu_junction: str | None = None) -> None:
+    """Read the net now (a fraction of a second) so a bad one, or a junction it lacks, is
+    refused before anything runs."""
     from racooper_sumo.scenario import load_scenario
 
     if not path.is_file():
         raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
-    load_scenario(path)
+    load_scenario(path, rsu_junction=rsu_junction or None)
 
 
 def _cmd_scenario_info(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import load_scenario
 
     _check_net(args.net)
-    info = load_scenario(args.net)
+    info = load_scenario(args.net, rsu_junction=args.rsu_junction)
     print(f"net           {info.net_path}")
-    print(f"junction      {info.junction_id}")
+    print(f"junction      {info.junction_id} (the RSU's; choose with --rsu-junction ID)")
     print(f"RSU position  x={info.rsu_xy_m[0]:.1f} m, y={info.rsu_xy_m[1]:.1f} m")
     print(f"edges         {info.num_edges}")
     for edge in info.incoming_edges:
@@ -208,6 +221,14 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
         print(f"  in  {edge:<12} {lanes} lanes, {length:.0f} m")
     for edge in info.outgoing_edges:
         print(f"  out {edge:<12} {info.lanes_per_edge[edge]} lanes")
+    import sumolib
+
+    from racooper_sumo.scenario import candidate_junctions
+
+    candidates = candidate_junctions(sumolib.net.readNet(str(args.net)))
+    print(f"candidates    {len(candidates)} junctions with incoming edges (most first):")
+    for node in candidates[:20]:
+        print(f"  {node.getID():<12} {len(node.getIncoming())} incoming edges")
     print(f"buildings     {len(info.buildings)}")
     for building in info.buildings:
         print(f"  {building.id:<12} height {building.height_m:.1f} m")
@@ -246,7 +267,7 @@ def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[
 
 def _cmd_run(args: argparse.Namespace) -> int:
     config = _sim_config(args)
-    _check_net(args.net)
+    _check_net(args.net, config.traffic.rsu_junction)
     gap_s = _whole_sumo_steps(args.gap_s, config)
     methods = None
     if args.methods is not None:
@@ -328,7 +349,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from racooper_sumo.perception.datasets import record
 
     config = _sim_config(args)
-    _check_net(args.net)
+    _check_net(args.net, config.traffic.rsu_junction)
     with tqdm(total=args.frames, desc="frames", unit="frame", disable=None, file=sys.stderr) as bar:
 
         def progress(state) -> None:
@@ -501,7 +522,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
-    _check_net(args.net)
+    _check_net(args.net, args.rsu_junction)
     if args.name == "report":
         return _run_experiment(args)
     with _OutputFolder(args.out):
@@ -524,6 +545,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if args.name in ("case_study", "all"):
         config = load_config(None)
+        if args.rsu_junction:
+            config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
         if args.quick:
             warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
             config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
@@ -537,6 +560,13 @@ def _run_experiment(args: argparse.Namespace) -> int:
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
     for name in names:
         experiment = available[name]
+        if args.rsu_junction:
+            experiment = experiment._replace(
+                points=[
+                    point._replace(overrides=_with_rsu_junction(point.overrides, args.rsu_junction))
+                    for point in experiment.points
+                ]
+            )
         path = ex.run_sweep(
             experiment,
             out,
@@ -561,11 +591,16 @@ def _run_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_rsu_junction(overrides: dict, junction: str) -> dict:
+    traffic = {**overrides.get("traffic", {}), "rsu_junction": junction}
+    return {**overrides, "traffic": traffic}
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from racooper_sumo.bench import run_benchmarks
 
     config = _sim_config(args)
-    _check_net(args.net)
+    _check_net(args.net, config.traffic.rsu_junction)
     run_benchmarks(config, args.net, seconds=args.seconds)
     if not args.channel_only:
         import torch
@@ -588,6 +623,7 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_commands = scenario.add_subparsers(dest="scenario_command", required=True)
     info = scenario_commands.add_parser("info", help="junction, lanes, buildings, RSU position")
     info.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    _add_rsu_junction(info)
     info.set_defaults(func=_cmd_scenario_info)
     build = scenario_commands.add_parser(
         "build", help="rebuild a .net.xml from .nod.xml/.edg.xml sources with netconvert"
@@ -722,6 +758,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    _add_rsu_junction(experiment)
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=_positive_int, help="seeds per point (default 3)")
     experiment.add_argument(

@@ -255,6 +255,8 @@ class TrafficConfig:
     bus_share: float = 0.05
     cav_range_m: float = 100.0
     sumo_step_ms: int = 0
+    rsu_junction: str = ""
+    """Id of the junction the RSU stands at; "" for the one with most incoming edges."""
 
     def __post_init__(self) -> None:
         _require(

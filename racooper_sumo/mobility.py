@@ -271,7 +271,9 @@ class SumoMobility:
                 f"traffic.sumo_step_ms={traffic.sumo_step_ms} must divide the period "
                 f"({round(period_s * 1e3)} ms); use 0 for one SUMO step per period"
             )
-        self.scenario: ScenarioInfo = load_scenario(net_path, buildings_path)
+        self.scenario: ScenarioInfo = load_scenario(
+            net_path, buildings_path, traffic.rsu_junction or None
+        )
         self.traffic = traffic
         self.period_s = float(period_s)
         self.step_s = step_ms / 1e3

@@ -152,7 +152,7 @@ def _read_net(net_path: Path):
     except Exception as exc:  # sumolib raises SAX, value and attribute errors alike
         raise ScenarioError(
             f"SUMO net {net_path}: not a readable SUMO network ({exc}); "
-            "rebuild it with netconvert (see build_net)"
+            "rebuild it from its sources with `racooper-sumo scenario build --sources DIR`"
         ) from None
     if not net.getEdges(withInternal=False) or not net.getNodes():
         raise ScenarioError(
@@ -162,12 +162,27 @@ def _read_net(net_path: Path):
     return net
 
 
-def _rsu_junction(net, net_path: Path):
-    nodes = [n for n in net.getNodes() if n.getType() != "internal"]
-    best = max(len(n.getIncoming()) for n in nodes)
-    if best == 0:
+def candidate_junctions(net) -> list:
+    """Junctions an RSU can stand at (not internal, with incoming edges), most incoming edges
+    first, ties by id: the first is the default RSU junction."""
+    nodes = [n for n in net.getNodes() if n.getType() != "internal" and n.getIncoming()]
+    return sorted(nodes, key=lambda n: (-len(n.getIncoming()), n.getID()))
+
+
+def _rsu_junction(net, net_path: Path, junction_id: str | None = None):
+    candidates = candidate_junctions(net)
+    if not candidates:
         raise ScenarioError(f"SUMO net {net_path}: no junction has incoming edges")
-    return min((n for n in nodes if len(n.getIncoming()) == best), key=lambda n: n.getID())
+    if not junction_id:
+        return candidates[0]
+    for node in candidates:
+        if node.getID() == junction_id:
+            return node
+    shown = ", ".join(n.getID() for n in candidates[:20])
+    raise ScenarioError(
+        f"--rsu-junction {junction_id}: no such junction with incoming edges in {net_path}; "
+        f"candidates: {shown} (see `racooper-sumo scenario info --net {net_path}`)"
+    )
 
 
 def _wrap_angle_rad(angle_rad: float) -> float:
@@ -260,15 +275,20 @@ def load_buildings(path: str | Path) -> tuple[Building, ...]:
     return tuple(buildings)
 
 
-def load_scenario(net_path: str | Path, buildings_path: str | Path | None = None) -> ScenarioInfo:
+def load_scenario(
+    net_path: str | Path,
+    buildings_path: str | Path | None = None,
+    rsu_junction: str | None = None,
+) -> ScenarioInfo:
     """Read a SUMO net (and its buildings) into a ``ScenarioInfo``.
 
     ``buildings_path`` defaults to ``buildings.poly.xml`` beside the net when that file exists;
-    otherwise the scenario has no buildings.
+    otherwise the scenario has no buildings. ``rsu_junction``: the id of the junction the RSU
+    stands at; default: the one with most incoming edges (ties: lowest id).
     """
     net_path = Path(net_path)
     net = _read_net(net_path)
-    junction = _rsu_junction(net, net_path)
+    junction = _rsu_junction(net, net_path, rsu_junction)
     if buildings_path is None:
         beside = net_path.parent / BUILDINGS_FILE_NAME
         buildings = load_buildings(beside) if beside.is_file() else ()

@@ -73,6 +73,8 @@ CASES = [
     (["run", "--config", "{one_cav}", "--methods", "flat_ppo"], "configured M=1"),
     (["run", "--config", "{four_rbs}", "--methods", "racooper"], "K=4"),
     (["run", "--config", "{two_levels}", "--policy", str(DEFAULT_POLICY)], "--policy"),
+    (["run", "--rsu-junction", "nope"], "--rsu-junction nope: no such junction"),
+    (["record", "--frames", "1", "--rsu-junction", "X", "--out", "{out}"], "candidates: C, E"),
     (["train", "--data", "{tmp}", "--resume", "--log-dir", "{tmp}/nolog"], "--resume"),
     (["train", "--data", "{tmp}", "--episodes", "1"], "--episodes 1"),
     (["train", "--data", "{tmp}", "--algo", "flat_ppo", "--resume"], "--resume"),
@@ -225,3 +227,21 @@ def test_route_folders_of_killed_processes_are_swept(tmp_path):
         assert Path(mine.name).name.startswith(f"racooper_sumo_{os.getpid()}_")
     finally:
         mine.cleanup()
+
+
+def test_rsu_junction_moves_the_rsu_and_scenario_info_lists_candidates(capsys):
+    import dataclasses
+
+    from racooper_sumo.config import TrafficConfig
+    from racooper_sumo.mobility import SumoMobility
+    from racooper_sumo.scenario import BUNDLED_NET, load_scenario
+
+    default = load_scenario(BUNDLED_NET)
+    east = load_scenario(BUNDLED_NET, rsu_junction="E")
+    assert default.junction_id == "C" and default.rsu_xy_m == (0.0, 0.0)
+    assert east.junction_id == "E" and east.rsu_xy_m[0] > 150 and abs(east.rsu_xy_m[1]) < 1e-6
+    traffic = dataclasses.replace(TrafficConfig(), rsu_junction="E")
+    assert SumoMobility(BUNDLED_NET, traffic, 0.2, seed=0).rsu_xy_m == east.rsu_xy_m
+    assert main(["scenario", "info"]) == 0
+    out = capsys.readouterr().out
+    assert "candidates    5 junctions" in out and "  C            4 incoming edges" in out
