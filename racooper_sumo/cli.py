@@ -36,6 +36,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _whole_number(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
 def _float(text: str) -> float:
     try:
         value = float(text)
@@ -147,14 +157,17 @@ def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
         "--net",
         type=Path,
         default=BUNDLED_NET,
-        help="SUMO .net.xml with one four-way junction (default: the bundled intersection)",
+        help="SUMO .net.xml, any net with a junction (default: the bundled four-way "
+        "intersection); the RSU stands at the junction with most incoming edges",
     )
     parser.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
     parser.add_argument(
         "--density", type=_float, help="traffic demand per approach [veh/h] (default 600)"
     )
     parser.add_argument(
-        "--speed", type=_float, help="maximum vehicle speed [km/h] (Table I: 0-25; default 25)"
+        "--speed",
+        type=_float,
+        help="maximum vehicle speed [km/h], > 0 (Table I: up to 25; default 25)",
     )
     parser.add_argument("--bandwidth-mhz", type=_float, help="total bandwidth B [MHz] (default 3)")
     parser.add_argument(
@@ -163,7 +176,9 @@ def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
     )
-    parser.add_argument("--seed", type=int, help="seed of every random stream (default 0)")
+    parser.add_argument(
+        "--seed", type=_whole_number, help="seed of every random stream, >= 0 (default 0)"
+    )
     _add_rsu_junction(parser)
 
 
@@ -374,6 +389,16 @@ def _load_split(args: argparse.Namespace, config: SimConfig):
 
     dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
     split = split_by_scene(dataset, val_frames=args.val_frames, test_frames=args.test_frames)
+    for option, asked, got in (
+        ("--val-frames", args.val_frames, len(split.val)),
+        ("--test-frames", args.test_frames, len(split.test)),
+    ):
+        if got != asked:
+            print(
+                f"racooper-sumo: note: {option} {asked}: the split by whole scenes of "
+                f"{args.data} ({len(dataset)} frames) gives {got}",
+                file=sys.stderr,
+            )
     return dataset, split, load_samples
 
 
@@ -639,8 +664,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
     run.add_argument(
         "--methods",
-        help="comma-separated methods among random, max_rate, max_features, racooper, "
-        "flat_ppo, rsu_alone, all_features (default: all whose weights exist)",
+        help="comma-separated methods among random, max_rate, max_features, "
+        "weighted_max_rate, racooper, flat_ppo, rsu_alone, all_features (default: all but "
+        "weighted_max_rate, the learned ones where their shipped weights fit the configuration)",
     )
     run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
     run.add_argument(
@@ -664,7 +690,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--scene-frames", type=_positive_int, default=100, help="frames per scene (default 100)"
     )
     record.add_argument(
-        "--gap-periods", type=int, default=25, help="SUMO periods between scenes (default 25)"
+        "--gap-periods",
+        type=_whole_number,
+        default=25,
+        help="SUMO periods between scenes (default 25)",
     )
     record.set_defaults(func=_cmd_record)
 
@@ -677,8 +706,10 @@ def build_parser() -> argparse.ArgumentParser:
         sub = perception_commands.add_parser(name, help=helptext)
         sub.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
         sub.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
-        sub.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
-        sub.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
+        sub.add_argument(
+            "--val-frames", type=_whole_number, default=15, help="validation frames (15)"
+        )
+        sub.add_argument("--test-frames", type=_whole_number, default=300, help="test frames (300)")
         sub.set_defaults(func=func)
         if name == "train":
             sub.add_argument("--epochs", type=_positive_int, default=8, help="epochs (default 8)")
@@ -706,8 +737,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "--val-every", type=_positive_int, default=100, help="validate every N episodes (100)"
     )
-    train.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
-    train.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
+    train.add_argument(
+        "--val-frames", type=_whole_number, default=15, help="validation frames (15)"
+    )
+    train.add_argument("--test-frames", type=_whole_number, default=300, help="test frames (300)")
     train.add_argument(
         "--out",
         type=Path,

@@ -397,6 +397,10 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         _require_finite(self)
+        _require(
+            isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
+            f"seed={self.seed!r} must be a whole number >= 0",
+        )
         features, perception = self.features, self.perception
         for cells, name in (
             (features.grid_cells_x, "grid_cells_x"),
