@@ -28,7 +28,7 @@ bench: $(STAMP)
 	$(BIN)/racooper-sumo bench --net $(NET)
 
 scenario: $(STAMP)
-	$(BIN)/racooper-sumo scenario build --sources sumo_scenarios/intersection
+	$(BIN)/racooper-sumo scenario build --sources sumo_scenarios/intersection --out $(NET)
 
 clean:
 	rm -rf results .pytest_cache

@@ -253,7 +253,9 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
 def _cmd_scenario_build(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import build_net
 
-    out = build_net(args.sources, args.out)
+    out = args.out or Path("build") / f"{args.sources.resolve().name}.net.xml"
+    _check_output_file(out, "--out")
+    out = build_net(args.sources, out)
     print(f"wrote {out}")
     return 0
 
@@ -656,7 +658,11 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument(
         "--sources", type=Path, default=BUNDLED_NET.parent, help="folder with the sources"
     )
-    build.add_argument("--out", type=Path, help="output .net.xml (default: beside the sources)")
+    build.add_argument(
+        "--out",
+        type=Path,
+        help="output .net.xml (default build/<sources folder>.net.xml, never the sources)",
+    )
     build.set_defaults(func=_cmd_scenario_build)
 
     run = commands.add_parser("run", help="live SUMO periods through every allocation method")

@@ -245,3 +245,19 @@ def test_rsu_junction_moves_the_rsu_and_scenario_info_lists_candidates(capsys):
     assert main(["scenario", "info"]) == 0
     out = capsys.readouterr().out
     assert "candidates    5 junctions" in out and "  C            4 incoming edges" in out
+
+
+def test_scenario_build_writes_under_build_not_into_the_sources(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from racooper_sumo.scenario import BUNDLED_NET
+
+    sources = tmp_path / "mynet"
+    sources.mkdir()
+    for path in BUNDLED_NET.parent.glob("*.xml"):
+        if not path.name.endswith(".net.xml"):
+            shutil.copy(path, sources / path.name)
+    monkeypatch.chdir(tmp_path)
+    assert main(["scenario", "build", "--sources", str(sources)]) == 0, capsys.readouterr().err
+    assert (tmp_path / "build" / "mynet.net.xml").is_file()
+    assert not list(sources.glob("*.net.xml"))

@@ -16,8 +16,8 @@ import pytest
 
 from racooper_sumo.cli import main
 
-DRAWS = 240
-FULL_RUNS = 3
+DRAWS = 400
+FULL_RUNS = 4
 """Fully valid draws that run a simulation; further valid draws are not run."""
 BUDGET_S = 60.0
 
