@@ -367,6 +367,9 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
     config = _sim_config(args)
     _check_net(args.net, config.traffic.rsu_junction)
+    _OutputFolder(args.out, lock=False).probe()
+    if args.out.is_dir() and any(args.out.iterdir()):
+        raise ValueError(f"--out {args.out}: exists and is not empty; pass a new folder")
     with tqdm(total=args.frames, desc="frames", unit="frame", disable=None, file=sys.stderr) as bar:
 
         def progress(state) -> None:

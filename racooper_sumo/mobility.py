@@ -336,14 +336,18 @@ class SumoMobility:
             route_dir = self.work_dir
         self.routes_path = write_routes(route_dir / "traffic.rou.xml", self.traffic, self.scenario)
         try:
-            libsumo.start(self.sumo_command(self.routes_path))
+            with _native_stderr() as sumo_output:
+                libsumo.start(self.sumo_command(self.routes_path))
         except libsumo.TraCIException as exc:
             if libsumo.simulation.isLoaded():
                 libsumo.close()
             self._cleanup()
+            errors = [line for line in sumo_output if line.startswith("Error:")]
+            reason = errors[0][len("Error:") :].strip() if errors else str(exc).strip()
+            more = f" (and {len(errors) - 1} more errors)" if len(errors) > 1 else ""
             raise ScenarioError(
-                f"SUMO could not load net {self.scenario.net_path} with routes "
-                f"{self.routes_path}: {str(exc).strip()}"
+                f"SUMO rejected net {self.scenario.net_path}: {reason}{more}; fix the net, "
+                "or rebuild it from its sources with `racooper-sumo scenario build`"
             ) from None
         _active = self
         self._started = True
@@ -460,3 +464,33 @@ def route_temp_dir() -> tempfile.TemporaryDirectory:
         except PermissionError:
             pass  # another user's live process
     return tempfile.TemporaryDirectory(prefix=f"{ROUTE_DIR_PREFIX}{os.getpid()}_")
+
+
+class _native_stderr:
+    """Collect what native code (SUMO inside libsumo) writes to file descriptor 2 while the
+    block runs, as a list of lines; it is written back to stderr unless the block failed (then
+    the caller reports it in one line)."""
+
+    def __enter__(self) -> list[str]:
+        import os
+        import sys
+
+        sys.stderr.flush()
+        self._lines: list[str] = []
+        self._file = tempfile.TemporaryFile()
+        self._saved = os.dup(2)
+        os.dup2(self._file.fileno(), 2)
+        return self._lines
+
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        import os
+        import sys
+
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+        self._file.seek(0)
+        text = self._file.read().decode(errors="replace")
+        self._file.close()
+        self._lines.extend(line for line in text.splitlines() if line.strip())
+        if exc_type is None and text:
+            sys.stderr.write(text)

@@ -37,7 +37,18 @@ def _files(tmp: Path) -> dict[str, Path]:
         "one_cav": "[channel]\nnum_links = 1\n",
         "four_rbs": "[channel]\nnum_rbs = 4\n",
     }
-    files = {"random": random_bytes, "truncated": truncated, "regular": regular}
+    from racooper_sumo.scenario import BUNDLED_NET
+
+    bad_light = tmp / "bad_light.net.xml"  # a signal program SUMO rejects at load time
+    bad_light.write_text(
+        BUNDLED_NET.read_text().replace('state="GGGgrrrrGGGgrrrr"', 'state="GGGg"', 1)
+    )
+    files = {
+        "random": random_bytes,
+        "truncated": truncated,
+        "regular": regular,
+        "bad_light": bad_light,
+    }
     for name, text in tomls.items():
         files[name] = tmp / f"{name}.toml"
         files[name].write_text(text)
@@ -74,6 +85,10 @@ CASES = [
     (["run", "--config", "{four_rbs}", "--methods", "racooper"], "K=4"),
     (["run", "--config", "{two_levels}", "--policy", str(DEFAULT_POLICY)], "--policy"),
     (["run", "--rsu-junction", "nope"], "--rsu-junction nope: no such junction"),
+    (["run", "--net", "{bad_light}", "--methods", "random"], "SUMO rejected net"),
+    (["run", "--net", "{random}"], "not a readable SUMO network"),
+    (["record", "--frames", "1", "--out", "{tmp}/" + "r" * 300], "cannot write there"),
+    (["record", "--frames", "1", "--out", "{regular}"], "--out"),
     (["record", "--frames", "1", "--rsu-junction", "X", "--out", "{out}"], "candidates: C, E"),
     (["train", "--data", "{tmp}", "--resume", "--log-dir", "{tmp}/nolog"], "--resume"),
     (["train", "--data", "{tmp}", "--episodes", "1"], "--episodes 1"),
