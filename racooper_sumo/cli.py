@@ -631,6 +631,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     config = _sim_config(args)
     _check_net(args.net, config.traffic.rsu_junction)
+    if args.data is not None and not args.data.is_dir():
+        raise ValueError(f"--data {args.data}: not a folder; pass a recording or leave it out")
     run_benchmarks(config, args.net, seconds=args.seconds)
     if not args.channel_only:
         import torch

@@ -222,7 +222,7 @@ def load_error_reason(exc: BaseException) -> str:
 
 
 def _weights_error(path: Path, what: str) -> ValueError:
-    return ValueError(f"detector weights {path}: {what}")
+    return ValueError(f"detector weights {path} (--weights): {what}")
 
 
 def load_detector(
