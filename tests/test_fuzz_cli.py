@@ -56,8 +56,39 @@ TOML_FIELDS = {
 }
 
 
+TRAIN_OPTIONS = {
+    "--episodes": (["20", "100"], ["0", "-3", "x"]),
+    "--envs": (["1", "4"], ["0", "1.5"]),
+    "--entropy-coef": (["0.0", "0.05"], ["-1", "nan", "inf"]),
+    "--hppo": (["gamma=0.9", "update_every_episodes=5"], ["gamma=2", "gama=0.9", "gamma=nan"]),
+    "--val-every": (["50"], ["0", "-1"]),
+    "--algo": (["hppo", "flat_ppo"], ["sac"]),
+    "--resume": ([], [""]),
+    "--val-frames": (["15"], ["-1", "x"]),
+}
+
+
+def _draw_train(rng: np.random.Generator, tmp_path, index: int) -> list[str]:
+    """A ``train`` or ``perception train`` command over a folder that is no recording: every
+    draw ends in exit 2, on the options or on the data."""
+    if rng.uniform() < 0.3:
+        argv = ["perception", "train", "--data", str(tmp_path), "--out", str(tmp_path / "d.pt")]
+        if rng.uniform() < 0.5:
+            argv += ["--epochs", str(rng.choice(["0", "2", "x"]))]
+        return argv
+    argv = ["train", "--data", str(tmp_path), "--log-dir", str(tmp_path / f"logs{index}")]
+    for option, (good, bad) in TRAIN_OPTIONS.items():
+        if rng.uniform() < 0.3:
+            use_good = bool(good) and rng.uniform() < 0.6
+            value = str(rng.choice(good if use_good else bad))
+            argv += [option] + ([value] if value else [])
+    return argv
+
+
 def _draw(rng: np.random.Generator, tmp_path, index: int) -> tuple[list[str], bool]:
     """One argument list and whether every value in it is valid."""
+    if rng.uniform() < 0.2:
+        return _draw_train(rng, tmp_path, index), False
     valid = True
     argv = ["run", "--out", str(tmp_path / f"out{index}")]
     for option, (good, bad) in RUN_OPTIONS.items():
