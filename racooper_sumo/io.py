@@ -1,9 +1,4 @@
-"""Result files written atomically: a reader never sees a half-written CSV.
-
-Each file goes through a temporary file in its own folder, then a rename. ``mkstemp`` creates
-that file readable by its owner only; it is given the mode a plain ``open`` would have
-(0666 less the process's umask) before the rename, so results stay readable by others.
-"""
+"""Result files written atomically: a reader never sees a half-written CSV."""
 
 from __future__ import annotations
 
@@ -15,7 +10,9 @@ import pandas as pd
 
 
 def _default_file_mode() -> int:
-    """0666 less the umask: the mode ``open(path, "w")`` gives a new file."""
+    """0666 less the umask: the mode ``open(path, "w")`` gives a new file. ``mkstemp``'s
+    temporary files are created readable by their owner only; each gets this mode before
+    its rename, so results stay readable by others."""
     umask = os.umask(0)
     os.umask(umask)
     return 0o666 & ~umask

@@ -13,7 +13,6 @@ The two bounds need no channel: ``rsu_alone`` (nothing delivered) and ``all_feat
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -45,7 +44,10 @@ WANTED_GAIN = 0.1
 
 def method_rng(method_seq: np.random.SeedSequence, episode: int, name: str) -> np.random.Generator:
     """The stream of method ``name`` in ``episode``: keyed by (run seed, episode, name) only,
-    so a method draws the same numbers whichever other methods share the run."""
+    so a method draws the same numbers whichever other methods share the run (common random
+    numbers that hold whatever the method set)."""
+    import hashlib
+
     name_key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
     return np.random.default_rng(
         np.random.SeedSequence(
@@ -116,9 +118,8 @@ def run_episodes(
     (`TrafficConfig.sumo_step_ms`, by default the period).
 
     Randomness: one SeedSequence from ``config.seed`` spawns the SUMO seed, the channel's
-    stream, the LiDAR noise and the methods' root, from which each method's stream in each
-    episode is keyed by (episode, method name) (`method_rng`): the same seed gives the same
-    table, and a method's numbers do not depend on which other methods share the run.
+    stream, the LiDAR noise and one stream per method and episode, so the same seed gives the
+    same table.
     """
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
