@@ -7,6 +7,7 @@ Bad input (a missing file, an out-of-range value, an unknown config key) ends wi
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -35,11 +36,120 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _whole_number(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
 def _float(text: str) -> float:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+class _OutputFolder:
+    """An output folder claimed before any simulation starts.
+
+    Entering creates the folder (and missing parents), proves it writable, and, with ``lock``,
+    holds an exclusive lock on a file in it so that two commands never write into one folder
+    at once (the second is refused). Leaving removes the lock file, and, when the command
+    failed, the folders it created (when empty), so a refused or failed command leaves nothing.
+    """
+
+    LOCK_NAME = ".racooper-sumo.lock"
+
+    def __init__(self, path: Path, option: str = "--out", lock: bool = True) -> None:
+        self.path, self.option, self.lock = path, option, lock
+        self._created: list[Path] = []
+        self._handle = None
+
+    def _refuse(self, why: str) -> ValueError:
+        return ValueError(f"{self.option} {self.path}: {why}")
+
+    def __enter__(self) -> Path:
+        import fcntl
+        import tempfile
+
+        path = self.path
+        try:
+            if path.exists() and not path.is_dir():
+                raise self._refuse("exists and is not a folder; pass a folder path")
+            probe = path
+            while not probe.exists() and probe != probe.parent:
+                self._created.append(probe)
+                probe = probe.parent
+            path.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix=".write-test-", dir=path)
+            os.close(fd)
+            os.unlink(name)
+            if self.lock:
+                self._handle = open(path / self.LOCK_NAME, "a")  # noqa: SIM115 (held open)
+        except OSError as exc:
+            self._remove_created()
+            raise self._refuse(
+                f"cannot write there ({exc.strerror or exc}); pass a writable folder"
+            ) from None
+        except ValueError:
+            self._remove_created()
+            raise
+        if self._handle is not None:
+            try:
+                fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                self._handle.close()
+                self._handle = None
+                raise self._refuse(
+                    "another racooper-sumo command is writing into it; wait for it to end or "
+                    "pass another folder"
+                ) from None
+        return path
+
+    def probe(self) -> None:
+        """Check the folder could be written now, and leave nothing behind."""
+        self.__enter__()
+        self._remove_created()
+
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        if self._handle is not None:
+            (self.path / self.LOCK_NAME).unlink(missing_ok=True)
+            self._handle.close()
+            self._handle = None
+        if exc_type is not None:
+            self._remove_created()
+
+    def _remove_created(self) -> None:
+        for folder in self._created:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+
+
+def _check_output_file(path: Path, option: str) -> None:
+    """Refuse an output file path that could not be written, leaving nothing behind."""
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a folder; pass a file path")
+    _OutputFolder(path.parent, option, lock=False).probe()
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{option} {path}: not writable; pass a writable file path")
+
+
+def _whole_sumo_steps(gap_s: float, config: SimConfig) -> float:
+    """``--gap-s`` rounded to whole SUMO steps (the period, or ``traffic.sumo_step_ms``), at
+    least one: 2 s is 13.3 periods of 150 ms, run as 13 (1.95 s)."""
+    if gap_s <= 0:
+        raise ValueError(f"--gap-s {gap_s:g}: must be > 0 seconds of simulated time")
+    step_ms = config.traffic.sumo_step_ms or config.timing.period_ms
+    return max(1, round(gap_s * 1e3 / step_ms)) * step_ms / 1e3
 
 
 def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,14 +157,17 @@ def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
         "--net",
         type=Path,
         default=BUNDLED_NET,
-        help="SUMO .net.xml with one four-way junction (default: the bundled intersection)",
+        help="SUMO .net.xml, any net with a junction (default: the bundled four-way "
+        "intersection); the RSU stands at the junction with most incoming edges",
     )
     parser.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
     parser.add_argument(
         "--density", type=_float, help="traffic demand per approach [veh/h] (default 600)"
     )
     parser.add_argument(
-        "--speed", type=_float, help="maximum vehicle speed [km/h] (Table I: 0-25; default 25)"
+        "--speed",
+        type=_float,
+        help="maximum vehicle speed [km/h], > 0 (Table I: up to 25; default 25)",
     )
     parser.add_argument("--bandwidth-mhz", type=_float, help="total bandwidth B [MHz] (default 3)")
     parser.add_argument(
@@ -63,7 +176,19 @@ def _add_sim_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
     )
-    parser.add_argument("--seed", type=int, help="seed of every random stream (default 0)")
+    parser.add_argument(
+        "--seed", type=_whole_number, help="seed of every random stream, >= 0 (default 0)"
+    )
+    _add_rsu_junction(parser)
+
+
+def _add_rsu_junction(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--rsu-junction",
+        metavar="ID",
+        help="junction the RSU stands at (default: the one with most incoming edges; "
+        "`scenario info` lists them)",
+    )
 
 
 def _sim_config(args: argparse.Namespace) -> SimConfig:
@@ -81,21 +206,28 @@ def _sim_config(args: argparse.Namespace) -> SimConfig:
         overrides.setdefault("timing", {})["period_ms"] = args.period_ms
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.rsu_junction is not None:
+        overrides.setdefault("traffic", {})["rsu_junction"] = args.rsu_junction
     return with_overrides(config, overrides)
 
 
-def _check_net(path: Path) -> None:
+def _check_net(path: Path, rsu_junction: str | None = None) -> None:
+    """Read the net now (a fraction of a second) so a bad one, or a junction it lacks, is
+    refused before anything runs."""
+    from racooper_sumo.scenario import load_scenario
+
     if not path.is_file():
-        raise ScenarioError(f"net file {path}: not found; pass --net PATH to a SUMO .net.xml")
+        raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
+    load_scenario(path, rsu_junction=rsu_junction or None)
 
 
 def _cmd_scenario_info(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import load_scenario
 
     _check_net(args.net)
-    info = load_scenario(args.net)
+    info = load_scenario(args.net, rsu_junction=args.rsu_junction)
     print(f"net           {info.net_path}")
-    print(f"junction      {info.junction_id}")
+    print(f"junction      {info.junction_id} (the RSU's; choose with --rsu-junction ID)")
     print(f"RSU position  x={info.rsu_xy_m[0]:.1f} m, y={info.rsu_xy_m[1]:.1f} m")
     print(f"edges         {info.num_edges}")
     for edge in info.incoming_edges:
@@ -104,6 +236,14 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
         print(f"  in  {edge:<12} {lanes} lanes, {length:.0f} m")
     for edge in info.outgoing_edges:
         print(f"  out {edge:<12} {info.lanes_per_edge[edge]} lanes")
+    import sumolib
+
+    from racooper_sumo.scenario import candidate_junctions
+
+    candidates = candidate_junctions(sumolib.net.readNet(str(args.net)))
+    print(f"candidates    {len(candidates)} junctions with incoming edges (most first):")
+    for node in candidates[:20]:
+        print(f"  {node.getID():<12} {len(node.getIncoming())} incoming edges")
     print(f"buildings     {len(info.buildings)}")
     for building in info.buildings:
         print(f"  {building.id:<12} height {building.height_m:.1f} m")
@@ -113,58 +253,90 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
 def _cmd_scenario_build(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import build_net
 
-    out = build_net(args.sources, args.out)
+    out = args.out or Path("build") / f"{args.sources.resolve().name}.net.xml"
+    _check_output_file(out, "--out")
+    out = build_net(args.sources, out)
     print(f"wrote {out}")
     return 0
 
 
+def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[str] | None):
+    """Load the learned policies the run needs, checked against the configuration; the
+    shipped ones that cannot run are left out of a default method list with a note."""
+    from racooper_sumo.rl.policies import load_learned
+
+    wanted = ("racooper", "flat_ppo") if methods is None else methods
+    learned = load_learned(args.policy, args.flat_policy, config.channel, wanted)
+    for name, why in learned.left_out.items():
+        if methods is not None and name in methods:
+            raise ValueError(f"--methods {name}: {why}")
+        print(f"racooper-sumo: note: {name} left out: {why}", file=sys.stderr)
+    if methods is not None:
+        for name in ("racooper", "flat_ppo"):
+            if name in methods and name not in learned.factories:
+                raise ValueError(
+                    f"--methods {name}: no trained policy found; train one with "
+                    f"`racooper-sumo train{' --algo flat_ppo' if name == 'flat_ppo' else ''}` "
+                    "or pass its file"
+                )
+    return learned.factories
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from racooper_sumo.io import write_csv_atomic
-    from racooper_sumo.perception.detector import load_detector
-    from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
-
     config = _sim_config(args)
-    _check_net(args.net)
-    from racooper_sumo.rl.policies import learned_allocators
-
-    learned = learned_allocators(args.policy, args.flat_policy)
-    if args.methods is None:
-        methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
-    else:
+    _check_net(args.net, config.traffic.rsu_junction)
+    gap_s = _whole_sumo_steps(args.gap_s, config)
+    methods = None
+    if args.methods is not None:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    for name in ("racooper", "flat_ppo"):
-        if name in methods and name not in learned:
-            raise ValueError(
-                f"method {name}: no trained policy found; train one with `racooper-sumo train`"
-                f"{' --algo flat_ppo' if name == 'flat_ppo' else ''} or pass its file"
+    with _OutputFolder(args.out) as out:
+        from tqdm import tqdm
+
+        from racooper_sumo.io import write_csv_atomic
+        from racooper_sumo.perception.detector import load_detector
+        from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
+
+        learned = _learned_methods(args, config, methods)
+        if methods is None:
+            methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
+        make_allocators(methods, learned)
+        detector = load_detector(args.weights, config.perception, config.features)
+        with tqdm(
+            total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
+        ) as bar:
+            result = run_episodes(
+                config,
+                args.net,
+                methods,
+                args.episodes,
+                detector,
+                extra_allocators=learned,
+                on_episode=lambda _: bar.update(),
+                gap_s=gap_s,
             )
-    make_allocators(methods, learned)
-    detector = load_detector(args.weights, config.perception, config.features)
-    with tqdm(
-        total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
-    ) as bar:
-        result = run_episodes(
-            config,
-            args.net,
-            methods,
-            args.episodes,
-            detector,
-            extra_allocators=learned,
-            on_episode=lambda _: bar.update(),
-            gap_s=args.gap_s,
-        )
-    summary = summarize(result)
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_csv_atomic(result.episodes, args.out / "episodes.csv")
-    write_csv_atomic(summary, args.out / "summary.csv")
+        if not result.episodes["num_gt"].any():
+            raise ValueError(
+                f"no vehicle entered the RSU's grid in any of the {args.episodes} periods "
+                f"(max {config.traffic.max_speed_kmh:g} km/h, "
+                f"{config.traffic.density_veh_per_h:g} veh/h, warm-up "
+                f"{config.traffic.warmup_s:g} s), so AP is undefined; raise --speed or "
+                "--density, or traffic.warmup_s in a --config file"
+            )
+        summary = summarize(result)
+        write_csv_atomic(result.episodes, out / "episodes.csv")
+        write_csv_atomic(summary, out / "summary.csv")
     channel = config.channel
+    gap_note = "" if gap_s == args.gap_s else f" (--gap-s {args.gap_s:g} in whole SUMO steps)"
     print(
-        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
+        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}, "
+        f"{gap_s:g} s apart{gap_note}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
+    )
+    print(
+        "AP in percent here; summary.csv holds fractions (ap50 = 0.95 is 95.0); sum rate in "
+        "Mbit/s, cells a period"
     )
     table = summary.copy()
     for column in ("ap50", "ap70"):
@@ -194,7 +366,10 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from racooper_sumo.perception.datasets import record
 
     config = _sim_config(args)
-    _check_net(args.net)
+    _check_net(args.net, config.traffic.rsu_junction)
+    _OutputFolder(args.out, lock=False).probe()
+    if args.out.is_dir() and any(args.out.iterdir()):
+        raise ValueError(f"--out {args.out}: exists and is not empty; pass a new folder")
     with tqdm(total=args.frames, desc="frames", unit="frame", disable=None, file=sys.stderr) as bar:
 
         def progress(state) -> None:
@@ -218,14 +393,31 @@ def _load_split(args: argparse.Namespace, config: SimConfig):
 
     dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
     split = split_by_scene(dataset, val_frames=args.val_frames, test_frames=args.test_frames)
+    for option, asked, got in (
+        ("--val-frames", args.val_frames, len(split.val)),
+        ("--test-frames", args.test_frames, len(split.test)),
+    ):
+        if got != asked:
+            print(
+                f"racooper-sumo: note: {option} {asked}: the split by whole scenes of "
+                f"{args.data} ({len(dataset)} frames) gives {got}",
+                file=sys.stderr,
+            )
     return dataset, split, load_samples
 
 
 def _cmd_perception_train(args: argparse.Namespace) -> int:
-    from racooper_sumo.perception.detector import DEFAULT_WEIGHTS, train_detector, warm_start
+    config = load_config(args.config)
+    out = args.out or Path("runs/detector/detector.pt")
+    _check_output_file(out, "--out")
+    if args.resume and not out.with_suffix(".train_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {out.with_suffix('.train_state.pt')} to continue; "
+            "run without --resume to start fresh, or pass the --out of the run to continue"
+        )
+    from racooper_sumo.perception.detector import train_detector, warm_start
     from racooper_sumo.perception.model import BevDetector
 
-    config = load_config(args.config)
     dataset, split, load_samples = _load_split(args, config)
     print(
         f"{args.data}: {len(dataset)} frames in {len(dataset.scenes)} scenes; "
@@ -244,7 +436,6 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
             raise ValueError(f"--init {args.init}: not found; pass an existing detector file")
         copied = warm_start(model, args.init)
         print(f"--init {args.init}: {len(copied)} tensors of matching shape copied")
-    out = args.out or DEFAULT_WEIGHTS
     train_detector(
         model,
         train,
@@ -301,17 +492,34 @@ def _hppo_config(args: argparse.Namespace, seed: int):
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY, train_racooper
-
     config = _sim_config(args)
     hppo = _hppo_config(args, config.seed)
+    log_dir = args.log_dir or Path("runs") / args.algo
+    out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    if args.episodes < args.envs:
+        raise ValueError(
+            f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
+            f"together, so at least {args.envs} are trained; pass --episodes >= {args.envs} "
+            "or fewer --envs"
+        )
+    if args.algo == "flat_ppo" and args.resume:
+        raise ValueError("--resume: flat PPO training cannot resume; drop --resume")
+    if args.resume and not (log_dir / "training_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
+            "without --resume to start fresh, or pass the --log-dir of the run to continue"
+        )
+    _check_output_file(out, "--out")
+    if not args.data.is_dir():
+        raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
+    from racooper_sumo.rl.train import train_racooper
+
     dataset, split, _ = _load_split(args, config)
     if args.algo == "flat_ppo":
         from racooper_sumo.rl.flat_ppo import train_flat_ppo
 
-        out = args.out or DEFAULT_FLAT_POLICY
         print(f"training flat PPO for {args.episodes} episodes on {len(split.train)} frames")
-        train_flat_ppo(
+        model = train_flat_ppo(
             config,
             args.data,
             split.train,
@@ -321,37 +529,44 @@ def _cmd_train(args: argparse.Namespace) -> int:
             detector_path=args.weights,
             entropy_coef=args.entropy_coef,
         )
-        print(f"wrote {out}")
+        trained = model.num_timesteps // config.timing.steps_per_period
+        print(f"trained {trained} episodes (whole rollouts); wrote {out}")
         return 0
-    out = args.out or DEFAULT_POLICY
     print(
         f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
         f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs), validating on "
         f"{len(split.val)} frames every {args.val_every} episodes"
     )
-    train_racooper(
+    agent = train_racooper(
         config,
         args.data,
         split.train,
         split.val,
         args.episodes,
         out,
-        args.log_dir,
+        log_dir,
         num_envs=args.envs,
         val_every=args.val_every,
         hppo=hppo,
         resume=args.resume,
         detector_path=args.weights,
     )
-    print(f"wrote {out}; logs in {args.log_dir}")
+    print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
+    _check_net(args.net, args.rsu_junction)
+    if args.name == "report":
+        return _run_experiment(args)
+    with _OutputFolder(args.out):
+        return _run_experiment(args)
+
+
+def _run_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo import experiments as ex
     from racooper_sumo.io import write_csv_atomic
 
-    _check_net(args.net)
     out = args.out
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
@@ -366,6 +581,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if args.name in ("case_study", "all"):
         config = load_config(None)
+        if args.rsu_junction:
+            config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
         if args.quick:
             warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
             config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
@@ -379,6 +596,13 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
     for name in names:
         experiment = available[name]
+        if args.rsu_junction:
+            experiment = experiment._replace(
+                points=[
+                    point._replace(overrides=_with_rsu_junction(point.overrides, args.rsu_junction))
+                    for point in experiment.points
+                ]
+            )
         path = ex.run_sweep(
             experiment,
             out,
@@ -431,11 +655,18 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     return 0
 
 
+def _with_rsu_junction(overrides: dict, junction: str) -> dict:
+    traffic = {**overrides.get("traffic", {}), "rsu_junction": junction}
+    return {**overrides, "traffic": traffic}
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from racooper_sumo.bench import run_benchmarks
 
     config = _sim_config(args)
-    _check_net(args.net)
+    _check_net(args.net, config.traffic.rsu_junction)
+    if args.data is not None and not args.data.is_dir():
+        raise ValueError(f"--data {args.data}: not a folder; pass a recording or leave it out")
     run_benchmarks(config, args.net, seconds=args.seconds)
     if not args.channel_only:
         import torch
@@ -458,6 +689,7 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_commands = scenario.add_subparsers(dest="scenario_command", required=True)
     info = scenario_commands.add_parser("info", help="junction, lanes, buildings, RSU position")
     info.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    _add_rsu_junction(info)
     info.set_defaults(func=_cmd_scenario_info)
     build = scenario_commands.add_parser(
         "build", help="rebuild a .net.xml from .nod.xml/.edg.xml sources with netconvert"
@@ -465,7 +697,11 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument(
         "--sources", type=Path, default=BUNDLED_NET.parent, help="folder with the sources"
     )
-    build.add_argument("--out", type=Path, help="output .net.xml (default: beside the sources)")
+    build.add_argument(
+        "--out",
+        type=Path,
+        help="output .net.xml (default build/<sources folder>.net.xml, never the sources)",
+    )
     build.set_defaults(func=_cmd_scenario_build)
 
     run = commands.add_parser("run", help="live SUMO periods through every allocation method")
@@ -473,8 +709,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
     run.add_argument(
         "--methods",
-        help="comma-separated methods among random, max_rate, max_features, racooper, "
-        "flat_ppo, rsu_alone, all_features (default: all whose weights exist)",
+        help="comma-separated methods among random, max_rate, max_features, "
+        "weighted_max_rate, racooper, flat_ppo, rsu_alone, all_features (default: all but "
+        "weighted_max_rate, the learned ones where their shipped weights fit the configuration)",
     )
     run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
     run.add_argument(
@@ -508,14 +745,20 @@ def build_parser() -> argparse.ArgumentParser:
         sub = perception_commands.add_parser(name, help=helptext)
         sub.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
         sub.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
-        sub.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
-        sub.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
+        sub.add_argument(
+            "--val-frames", type=_whole_number, default=15, help="validation frames (15)"
+        )
+        sub.add_argument("--test-frames", type=_whole_number, default=300, help="test frames (300)")
         sub.set_defaults(func=func)
         if name == "train":
             sub.add_argument("--epochs", type=_positive_int, default=8, help="epochs (default 8)")
             sub.add_argument("--batch-size", type=_positive_int, default=8, help="frames a step")
             sub.add_argument("--lr", type=_float, default=2e-3, help="peak learning rate")
-            sub.add_argument("--out", type=Path, help="weights file (default: the shipped one)")
+            sub.add_argument(
+                "--out",
+                type=Path,
+                help="weights file (default runs/detector/detector.pt); `--weights FILE` uses it",
+            )
             sub.add_argument("--resume", action="store_true", help="continue a checkpoint")
             sub.add_argument(
                 "--init",
@@ -538,10 +781,19 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "--val-every", type=_positive_int, default=100, help="validate every N episodes (100)"
     )
-    train.add_argument("--val-frames", type=int, default=15, help="validation frames (15)")
-    train.add_argument("--test-frames", type=int, default=300, help="test frames (300)")
-    train.add_argument("--out", type=Path, help="policy file (default: the shipped one)")
-    train.add_argument("--log-dir", type=Path, default=Path("runs/hppo"), help="logs, state")
+    train.add_argument(
+        "--val-frames", type=_whole_number, default=15, help="validation frames (15)"
+    )
+    train.add_argument("--test-frames", type=_whole_number, default=300, help="test frames (300)")
+    train.add_argument(
+        "--out",
+        type=Path,
+        help="policy file (default: racooper_hppo.pt or flat_ppo.zip in --log-dir); "
+        "`run --policy FILE` uses it",
+    )
+    train.add_argument(
+        "--log-dir", type=Path, help="logs and training state (default runs/hppo or runs/flat_ppo)"
+    )
     train.add_argument("--resume", action="store_true", help="continue from --log-dir's state")
     train.add_argument("--weights", type=Path, help="detector weights (default: shipped)")
     train.add_argument(
@@ -590,6 +842,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
     )
     experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    _add_rsu_junction(experiment)
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=_positive_int, help="seeds per point (default 3)")
     experiment.add_argument(
@@ -626,7 +879,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _exit_on_sigterm(signum: int, frame: object) -> None:
+    """SIGTERM ends the command like an exception: with-blocks close SUMO, temporary route
+    folders and claimed output folders are cleaned up, atexit handlers run."""
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _exit_on_sigterm)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

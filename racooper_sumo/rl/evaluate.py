@@ -43,6 +43,20 @@ WANTED_GAIN = 0.1
 """A cell is wanted from a CAV when its gain G_m^1 (Eq. 5) at the period's start is >= this."""
 
 
+def method_rng(method_seq: np.random.SeedSequence, episode: int, name: str) -> np.random.Generator:
+    """The stream of method ``name`` in ``episode``: keyed by (run seed, episode, name) only,
+    so a method draws the same numbers whichever other methods share the run (common random
+    numbers that hold whatever the method set)."""
+    import hashlib
+
+    name_key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
+    return np.random.default_rng(
+        np.random.SeedSequence(
+            method_seq.entropy, spawn_key=(*method_seq.spawn_key, episode, name_key)
+        )
+    )
+
+
 def make_allocators(
     methods: Sequence[str], extra: Mapping[str, Callable[[], Allocator]] | None = None
 ) -> dict[str, Allocator | None]:
@@ -192,8 +206,8 @@ def _allocate_period(
     dict per method, step and CAV is appended (rate and remaining value v_m^t before the step)."""
     num = len(allocating)
     periods.start(range(num), [period] * num, _repeat(encoded, num), [gt] * num)
-    for name, seq in zip(allocating, method_seq.spawn(num), strict=True):
-        allocators[name].reset(np.random.default_rng(seq))
+    for name in allocating:
+        allocators[name].reset(method_rng(method_seq, base["episode"], name))
     num_links = period.link_mask.shape[0]
     done = np.zeros(num, dtype=bool)
     steps_run = np.zeros(num, dtype=np.int64)
