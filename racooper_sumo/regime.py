@@ -46,8 +46,8 @@ CELL_COUNTS = (0, 1, 2, 4, 8, 16, 32, 64, 128, 256)
 
 CURVE_KINDS = ("top_gain", "random_cells", "two_cavs")
 """top_gain: each CAV its n cells of highest gain; random_cells: n of its sendable cells drawn
-uniformly; two_cavs: top-gain, but only the two CAVs of largest alpha_m (the links Max Rate
-serves)."""
+uniformly; two_cavs: top-gain, but only the two CAVs nearest the RSU (the strongest links on
+average, those Max Rate serves most)."""
 
 MIN_CAVS_FOR_RANK = 3
 
