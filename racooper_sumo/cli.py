@@ -126,7 +126,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
 
     config = _sim_config(args)
-    _check_net(args.net)
+    if args.data is None:
+        _check_net(args.net)
+    else:
+        _check_data_run(args)
     from racooper_sumo.rl.policies import learned_allocators
 
     learned = learned_allocators(args.policy, args.flat_policy)
@@ -142,14 +145,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
             )
     make_allocators(methods, learned)
     detector = load_detector(args.weights, config.perception, config.features)
-    with tqdm(
-        total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
-    ) as bar:
+    if args.data is not None:
+        return _run_data(args, config, methods, learned, detector)
+    episodes = LIVE_EPISODES if args.episodes is None else args.episodes
+    with tqdm(total=episodes, desc="periods", unit="period", disable=None, file=sys.stderr) as bar:
         result = run_episodes(
             config,
             args.net,
             methods,
-            args.episodes,
+            episodes,
             detector,
             extra_allocators=learned,
             on_episode=lambda _: bar.update(),
@@ -161,11 +165,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     write_csv_atomic(summary, args.out / "summary.csv")
     channel = config.channel
     print(
-        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
+        f"{episodes} periods of {config.timing.period_ms} ms on {args.net.name}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
     )
+    _print_summary(summary)
+    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+    return 0
+
+
+def _print_summary(summary) -> None:
     table = summary.copy()
     for column in ("ap50", "ap70"):
         table[column] = 100 * table[column]
@@ -184,7 +194,108 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if c in table
     ]
     print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.2f}", na_rep="-"))
-    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+
+
+LIVE_EPISODES = 20
+"""Periods of a live `run` without ``--episodes``."""
+
+LIVE_ONLY_RUN_OPTIONS = (("net", "--net"), ("density", "--density"), ("speed", "--speed"))
+"""`run` options that set the live SUMO traffic, refused with ``--data`` (the frames' traffic
+is their own)."""
+
+
+def _check_data_run(args: argparse.Namespace) -> None:
+    """``run --data``: the root exists and no live-traffic option is given."""
+    from racooper_sumo.rl.evaluate import EPISODE_GAP_S
+
+    for name, flag in LIVE_ONLY_RUN_OPTIONS:
+        value = getattr(args, name)
+        if value is not None and not (name == "net" and value == BUNDLED_NET):
+            raise UsageError(
+                f"{flag} sets live SUMO traffic; with --data {args.data} the frames bring their "
+                f"own: drop {flag}"
+            )
+    if args.gap_s != EPISODE_GAP_S:
+        raise UsageError(
+            "--gap-s spaces live periods; with --data every frame is one period: drop --gap-s"
+        )
+    if not args.data.is_dir():
+        raise UsageError(
+            f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
+            "V2X-Sim 2.0 copy"
+        )
+
+
+def _traffic_line(traffic) -> str:
+    shown = (
+        f"frames show {traffic.vehicles_per_frame:.1f} annotated vehicles a frame, mean speed "
+        + (
+            "-"
+            if traffic.mean_speed_kmh != traffic.mean_speed_kmh
+            else f"{traffic.mean_speed_kmh:.1f}"
+        )
+        + " km/h"
+    )
+    if traffic.recorded_density_veh_per_h is None:
+        return f"traffic: {shown} (no recording provenance: a V2X-Sim copy)"
+    return (
+        f"traffic: recorded with {traffic.recorded_density_veh_per_h:g} veh/h/approach, max "
+        f"{traffic.recorded_max_speed_kmh:g} km/h on {traffic.net} (seed {traffic.seed}, SUMO "
+        f"seed {traffic.sumo_seed}); {shown}"
+    )
+
+
+def _run_data(args: argparse.Namespace, config: SimConfig, methods, learned, detector) -> int:
+    """``run --data``: every method on the frames of a split, one period each."""
+    from tqdm import tqdm
+
+    from racooper_sumo.io import write_csv_atomic, write_json_atomic
+    from racooper_sumo.recorded import RecordedScenes, data_traffic, describe_data, split_frames
+    from racooper_sumo.rl.evaluate import run_frames, summarize
+
+    scenes = RecordedScenes(config, args.data, detector)
+    dataset = scenes.dataset
+    indices = split_frames(dataset, args.split, args.val_frames, args.test_frames)
+    if args.episodes is not None:
+        indices = indices[: args.episodes]
+    traffic = data_traffic(dataset, indices)
+    description = describe_data(
+        dataset, args.split, indices, traffic, args.val_frames, args.test_frames
+    )
+    channel = config.channel
+    sizes = description["split_sizes"]
+    print(
+        f"{len(indices)} frames of the {args.split} split ({len(description['scenes'])} scenes"
+        + (
+            f"; by scene: train {sizes['train']}, val {sizes['val']}, test {sizes['test']}"
+            if sizes
+            else ""
+        )
+        + f") of {args.data}, one {config.timing.period_ms} ms period each: "
+        f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, fading "
+        f"{channel.fading_mode}"
+    )
+    print(_traffic_line(traffic))
+    with tqdm(
+        total=len(indices), desc="frames", unit="frame", disable=None, file=sys.stderr
+    ) as bar:
+        result = run_frames(
+            config,
+            scenes,
+            indices,
+            methods,
+            detector,
+            extra_allocators=learned,
+            on_episode=lambda _: bar.update(),
+        )
+    summary = summarize(result)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv_atomic(result.episodes, args.out / "episodes.csv")
+    write_csv_atomic(summary, args.out / "summary.csv")
+    write_json_atomic(description, args.out / "data.json")
+    _print_summary(summary)
+    written = ", ".join(str(args.out / name) for name in ("summary.csv", "episodes.csv"))
+    print(f"wrote {written} and {args.out / 'data.json'}")
     return 0
 
 
@@ -413,6 +524,31 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_data_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--data ROOT --split ...``: evaluate on a recording's or V2X-Sim copy's frames."""
+    from racooper_sumo.recorded import SPLITS
+
+    parser.add_argument(
+        "--data",
+        type=Path,
+        help="recording / V2X-Sim 2.0 root: evaluate on its frames (one period each) instead "
+        "of live SUMO",
+    )
+    parser.add_argument(
+        "--split",
+        choices=SPLITS,
+        default="test",
+        help="frames of --data: the train/val/test split by scene that `train` uses, or all "
+        "(default test)",
+    )
+    parser.add_argument(
+        "--val-frames", type=_positive_int, default=15, help="validation frames of the split (15)"
+    )
+    parser.add_argument(
+        "--test-frames", type=_positive_int, default=300, help="test frames of the split (300)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="racooper-sumo",
@@ -434,9 +570,15 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--out", type=Path, help="output .net.xml (default: beside the sources)")
     build.set_defaults(func=_cmd_scenario_build)
 
-    run = commands.add_parser("run", help="live SUMO periods through every allocation method")
+    run = commands.add_parser(
+        "run", help="live SUMO periods (or recorded frames) through every allocation method"
+    )
     _add_sim_arguments(run)
-    run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
+    run.add_argument(
+        "--episodes",
+        type=_positive_int,
+        help=f"periods (default {LIVE_EPISODES}; with --data: the first N frames, default all)",
+    )
     run.add_argument(
         "--methods",
         help="comma-separated methods among random, max_rate, max_features, racooper, "
@@ -452,6 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--flat-policy", type=Path, help="flat PPO policy (default: shipped)")
     run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
+    _add_data_arguments(run)
     run.set_defaults(func=_cmd_run)
 
     record = commands.add_parser(

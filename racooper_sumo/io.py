@@ -1,4 +1,4 @@
-"""Result files written atomically: a reader never sees a half-written CSV."""
+"""Result files written atomically: a reader never sees a half-written file."""
 
 from __future__ import annotations
 
@@ -36,6 +36,24 @@ def torch_save_atomic(obj: object, path: str | Path) -> Path:
             torch.save(obj, handle)
             handle.flush()
             os.fsync(handle.fileno())
+        os.replace(tmp_name, path)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json_atomic(obj: object, path: str | Path) -> Path:
+    """Write ``obj`` as indented JSON to ``path`` through a temporary file, then rename."""
+    import json
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            json.dump(obj, handle, indent=2, allow_nan=False)
+            handle.write("\n")
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)

@@ -7,7 +7,8 @@ One layout serves both a V2X-Sim copy and a recording of the synthetic perceptio
     <root>/sweeps/LIDAR_TOP_id_k/<scene>_<frame:06d>.pcd.bin
                                         float32 rows x, y, z, intensity, ring (sensor frame);
                                         k = 0 the RSU, 1..M the CAV slots
-    <root>/racooper_recording.json      provenance of a recording (configuration, counts)
+    <root>/racooper_recording.json      provenance of a recording (seed, SUMO seed, net,
+                                        configuration, counts)
 
 Poses: a sensor's world pose is ``ego_pose`` x ``calibrated_sensor`` (rotation quaternions w, x,
 y, z). A recording writes each CAV's ego pose at the vehicle's centre on the ground, turned by its
@@ -577,6 +578,24 @@ class LoadedFrame(NamedTuple):
     gt_num_lidar_pts: NDArray[np.int64]
 
 
+class FrameInfo(NamedTuple):
+    """A frame as the tables give it, without its sweeps (`V2XSimDataset.frame_info`).
+
+    ``present``: bool [M + 1]; ``sensor_poses``: [M + 1, 4] (x, y, z, yaw) of each agent's LiDAR
+    in the world [m, rad], NaN where absent; ``vehicle_ids`` [N] and ``vehicle_xy_m`` [N, 2]: the
+    annotated vehicles (``vehicle.*``) of the whole frame, box centres in the world [m].
+    """
+
+    scene: str
+    frame_index: int
+    token: str
+    time_s: float
+    present: NDArray[np.bool_]
+    sensor_poses: NDArray[np.float64]
+    vehicle_ids: NDArray[np.str_]
+    vehicle_xy_m: NDArray[np.float64]
+
+
 def loaded_frame(scene: str, frame_index: int, frame: Frame, half_extent_m: float) -> LoadedFrame:
     """The RSU-frame view of ``frame`` (live or read from disk: the same transforms)."""
     truth = gt_rsu_bev(frame, half_extent_m)
@@ -701,6 +720,40 @@ class V2XSimDataset:
             )
         return self._load(scene_index, period_index)
 
+    def frame_info(self, index: int) -> FrameInfo:
+        """Frame ``index``'s token, time, agent poses and vehicle positions, read from the tables
+        only (no sweep file is opened): what the channel and the traffic statistics need."""
+        if not -len(self) <= index < len(self):
+            raise IndexError(f"frame {index} out of range: the dataset has {len(self)} frames")
+        scene_index, frame_index = self._frames[index]
+        sample_token = self._scene_samples[scene_index][frame_index]
+        sweeps = self._sweeps.get(sample_token, {})
+        poses = np.full((self.num_agents, 4), np.nan)
+        for agent, record in sweeps.items():
+            poses[agent] = self._sweep_pose(record)[1]
+        annotations = self._annotations.get(sample_token, [])
+        xy = np.zeros((len(annotations), 2))
+        for row, record in enumerate(annotations):
+            try:
+                xy[row] = _floats(record["translation"])[:2]
+            except (KeyError, TypeError, ValueError) as exc:
+                raise DatasetError(
+                    f"{self._table_path('sample_annotation')} record {record.get('token')}: "
+                    f"needs translation [x, y, z] ({exc})"
+                ) from None
+        return FrameInfo(
+            scene=self.scenes[scene_index].name,
+            frame_index=frame_index,
+            token=sample_token,
+            time_s=float(self._samples[sample_token].get("timestamp", 0)) / 1e6,
+            present=np.array([a in sweeps for a in range(self.num_agents)], dtype=bool),
+            sensor_poses=poses,
+            vehicle_ids=np.array(
+                [self._instances[r["instance_token"]][0] for r in annotations], dtype=str
+            ).reshape(len(annotations)),
+            vehicle_xy_m=xy,
+        )
+
     def _load(self, scene_index: int, frame_index: int) -> LoadedFrame:
         scene = self.scenes[scene_index].name
         sample_token = self._scene_samples[scene_index][frame_index]
@@ -768,6 +821,18 @@ class V2XSimDataset:
                 f"{POINT_COLUMNS} (x, y, z, intensity, ring)"
             )
         points = raw.reshape(-1, POINT_COLUMNS)
+        rotation, pose = self._sweep_pose(record)
+        yaw_rad = pose[3]
+        tilt = _rot_z(-yaw_rad) @ rotation
+        if np.max(np.abs(tilt - np.eye(3))) > _LEVEL_TOL:
+            points = points.copy()
+            points[:, :3] = (points[:, :3].astype(np.float64) @ tilt.T).astype(np.float32)
+        return points, pose
+
+    def _sweep_pose(
+        self, record: Mapping[str, Any]
+    ) -> tuple[NDArray[np.float64], tuple[float, float, float, float]]:
+        """World rotation [3, 3] of a sweep's sensor and its pose (x, y, z, yaw) [m, rad]."""
         ego_token = self._field(record, "ego_pose_token", "sample_data")
         ego = self._get("ego_pose", self._ego_poses, ego_token)
         calibrated = self._calibrated[record["calibrated_sensor_token"]]  # checked at load
@@ -784,13 +849,8 @@ class V2XSimDataset:
             ) from None
         rotation = ego_rotation @ sensor_rotation
         translation = ego_rotation @ sensor_translation + ego_translation
-        yaw_rad = yaw_of_matrix(rotation)
-        tilt = _rot_z(-yaw_rad) @ rotation
-        if np.max(np.abs(tilt - np.eye(3))) > _LEVEL_TOL:
-            points = points.copy()
-            points[:, :3] = (points[:, :3].astype(np.float64) @ tilt.T).astype(np.float32)
         x_m, y_m, z_m = (float(v) for v in translation)
-        return points, (x_m, y_m, z_m, yaw_rad)
+        return rotation, (x_m, y_m, z_m, yaw_of_matrix(rotation))
 
     def _index_sweeps(self, sample_data: list[dict[str, Any]]) -> dict[str, dict[int, dict]]:
         """sample token -> agent id -> its key-frame LiDAR sample_data (others skipped)."""
@@ -888,6 +948,21 @@ class V2XSimDataset:
         return index[token]
 
 
+def read_provenance(root: str | Path) -> dict[str, Any] | None:
+    """A recording's ``racooper_recording.json`` (seed, SUMO seed, net, configuration, counts),
+    or None for a folder without one (a V2X-Sim copy)."""
+    path = Path(root) / RECORDING_FILE
+    if not path.is_file():
+        return None
+    try:
+        provenance = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"recording provenance {path}: not readable JSON ({exc})") from None
+    if not isinstance(provenance, dict):
+        raise DatasetError(f"recording provenance {path}: must be a JSON object")
+    return provenance
+
+
 class RecordingProgress(NamedTuple):
     """Reported after every recorded frame."""
 
@@ -903,6 +978,13 @@ def scene_name(index: int) -> str:
 
 def _file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def recording_sumo_seed(seed: int) -> int:
+    """SUMO's ``--seed`` of a recording made with ``seed``: from the first of two children of
+    ``SeedSequence(seed)`` (the second gives the LiDAR noise), as `record` derives it."""
+    sumo_seq = np.random.SeedSequence(seed).spawn(2)[0]
+    return int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
 
 
 def record(
@@ -944,10 +1026,8 @@ def record(
             "(recordings are never overwritten)"
         )
     net_path = Path(net_path)
-    root = np.random.SeedSequence(config.seed)
-    sumo_seq, lidar_seq = root.spawn(2)
-    sumo_seed = int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
-    rng = np.random.default_rng(lidar_seq)
+    sumo_seed = recording_sumo_seed(config.seed)
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(2)[1])
     num_scenes = -(-frames // scene_frames)
     provenance = {
         "generator": "racooper-sumo",
@@ -957,6 +1037,7 @@ def record(
             "sha256": _file_sha256(net_path) if net_path.is_file() else "",
         },
         "seed": config.seed,
+        "sumo_seed": sumo_seed,
         "frames": frames,
         "scene_frames": scene_frames,
         "gap_periods": gap_periods,

@@ -9,13 +9,16 @@ one `CollaborativePeriods`, so differences between methods are differences of al
 
 The two bounds need no channel: ``rsu_alone`` (nothing delivered) and ``all_features``
 (every CAV cell delivered).
+
+Two scene sources feed the same loop (`_evaluate`): live SUMO periods (`run_episodes`) and the
+frames of a recording or a V2X-Sim copy, one period each (`run_frames`, `racooper_sumo.recorded`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -31,6 +34,9 @@ from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
 from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
+
+if TYPE_CHECKING:
+    from racooper_sumo.recorded import RecordedScenes
 
 BOUNDS = ("rsu_alone", "all_features")
 """Reference methods that need no allocation."""
@@ -64,6 +70,30 @@ class RunResult(NamedTuple):
     """Final detections per method, one array [N, 6] per episode."""
     ground_truth: list[np.ndarray]
     """Ground-truth BEV boxes [N, 5] per episode."""
+
+
+class PeriodScene(NamedTuple):
+    """One period's scene as the loop needs it, once the channel has begun the period on it."""
+
+    mask: np.ndarray
+    """CAV slots holding a CAV. Shape [M], bool."""
+    encoded: EncodedBatch
+    gt_boxes: np.ndarray
+    """Shape [G, 5]."""
+    columns: dict
+    """episodes.csv columns describing the scene (episode, time, vehicles, ...)."""
+
+
+class _Streams(NamedTuple):
+    sumo: np.random.SeedSequence
+    channel: np.random.SeedSequence
+    method: np.random.SeedSequence
+    lidar: np.random.SeedSequence
+
+
+def _streams(seed: int) -> _Streams:
+    """The run's random streams: one SeedSequence from ``seed``, four children."""
+    return _Streams(*np.random.SeedSequence(seed).spawn(4))
 
 
 def _repeat(encoded: EncodedBatch, times: int) -> EncodedBatch:
@@ -110,14 +140,107 @@ def run_episodes(
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
     allocators = make_allocators(methods, extra_allocators)
-    allocating = [name for name, alloc in allocators.items() if alloc is not None]
-    root = np.random.SeedSequence(config.seed)
-    sumo_seq, channel_seq, method_seq, lidar_seq = root.spawn(4)
-    sumo_seed = int(sumo_seq.generate_state(1)[0] % (2**31 - 1))
+    streams = _streams(config.seed)
+    sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
     channel = V2IChannel(
-        config.channel, config.timing.substep_s, np.random.default_rng(channel_seq)
+        config.channel, config.timing.substep_s, np.random.default_rng(streams.channel)
     )
-    lidar_rng = np.random.default_rng(lidar_seq)
+    lidar_rng = np.random.default_rng(streams.lidar)
+
+    def live_periods(scenes: LiveScenes) -> Iterator[PeriodScene]:
+        for episode in range(episodes):
+            scene = scenes.next(gap_s if episode else 0.0)
+            scenes.begin_period(channel, scene)
+            columns = {
+                "episode": episode,
+                "sim_time_s": scene.snapshot.time_s,
+                "num_vehicles": scene.snapshot.num_vehicles,
+                "num_cavs": int(scene.mask.sum()),
+                "num_gt": len(scene.gt_boxes),
+            }
+            yield PeriodScene(scene.mask, scene.encoded, scene.gt_boxes, columns)
+
+    with LiveScenes(config, net_path, detector, sumo_seed, lidar_rng) as scenes:
+        return _evaluate(
+            config,
+            detector,
+            allocators,
+            channel,
+            streams.method,
+            live_periods(scenes),
+            on_episode,
+            trace,
+        )
+
+
+def run_frames(
+    config: SimConfig,
+    scenes: RecordedScenes,
+    indices: Sequence[int],
+    methods: Sequence[str],
+    detector: BevDetector,
+    extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
+    on_episode: Callable[[int], None] | None = None,
+    trace: list[dict] | None = None,
+) -> RunResult:
+    """Every method on frames ``indices`` of a recording or a V2X-Sim copy, each frame one
+    period (episode), in order; the links' channel from the frames' own agent poses and speeds
+    (`racooper_sumo.recorded`). Rows carry the frame's ``scene``, ``frame`` (index within its
+    scene) and sample ``token``; ``sim_time_s`` is the frame's timestamp and ``num_vehicles``
+    the vehicles annotated in the whole frame.
+
+    Randomness as `run_episodes` (the same seed's channel and method streams; SUMO and LiDAR
+    streams unused), so the same seed gives the same table.
+    """
+    if not len(indices):
+        raise ValueError("no frames to evaluate")
+    allocators = make_allocators(methods, extra_allocators)
+    streams = _streams(config.seed)
+    channel = V2IChannel(
+        config.channel, config.timing.substep_s, np.random.default_rng(streams.channel)
+    )
+
+    def recorded_periods() -> Iterator[PeriodScene]:
+        for episode, index in enumerate(indices):
+            scene = scenes.scene(index)
+            scene.links.begin_period(channel)
+            columns = {
+                "episode": episode,
+                "scene": scene.info.scene,
+                "frame": scene.info.frame_index,
+                "token": scene.info.token,
+                "sim_time_s": scene.info.time_s,
+                "num_vehicles": len(scene.info.vehicle_ids),
+                "num_cavs": int(scene.links.mask.sum()),
+                "num_gt": len(scene.gt_boxes),
+            }
+            yield PeriodScene(scene.links.mask, scene.encoded, scene.gt_boxes, columns)
+
+    return _evaluate(
+        config,
+        detector,
+        allocators,
+        channel,
+        streams.method,
+        recorded_periods(),
+        on_episode,
+        trace,
+    )
+
+
+def _evaluate(
+    config: SimConfig,
+    detector: BevDetector,
+    allocators: Mapping[str, Allocator | None],
+    channel: V2IChannel,
+    method_seq: np.random.SeedSequence,
+    scenes: Iterable[PeriodScene],
+    on_episode: Callable[[int], None] | None,
+    trace: list[dict] | None,
+) -> RunResult:
+    """The periods of ``scenes`` through every method: per period, one channel draw for all,
+    the two bounds, then the allocating methods batched in one `CollaborativePeriods`."""
+    allocating = [name for name, alloc in allocators.items() if alloc is not None]
     periods = (
         CollaborativePeriods(
             config, detector, len(allocating), channel.power_levels_w, channel.noise_w
@@ -128,46 +251,36 @@ def run_episodes(
     rows: list[dict] = []
     detections: dict[str, list[np.ndarray]] = {name: [] for name in allocators}
     ground_truth: list[np.ndarray] = []
-    with LiveScenes(config, net_path, detector, sumo_seed, lidar_rng) as scenes:
-        for episode in range(episodes):
-            scene = scenes.next(gap_s if episode else 0.0)
-            scenes.begin_period(channel, scene)
-            period = draw_period_channel(
-                channel,
-                scene.mask,
-                config.timing.steps_per_period,
-                config.timing.substeps_per_step,
-            )
-            encoded, gt, snapshot = scene.encoded, scene.gt_boxes, scene.snapshot
-            ground_truth.append(gt)
-            base = {
-                "episode": episode,
-                "sim_time_s": snapshot.time_s,
-                "num_vehicles": snapshot.num_vehicles,
-                "num_cavs": int(scene.mask.sum()),
-                "num_gt": len(gt),
-            }
-            for name, (dets, loss, cls) in _bound_rows(detector, config, encoded, gt).items():
-                if name in allocators:
-                    detections[name].append(dets)
-                    rows.append({"method": name, **base, "det_loss": loss, "cls_loss": cls})
-            if periods is not None:
-                rows.extend(
-                    _allocate_period(
-                        periods,
-                        allocators,
-                        allocating,
-                        period,
-                        encoded,
-                        gt,
-                        method_seq,
-                        base,
-                        detections,
-                        trace,
-                    )
+    for episode, scene in enumerate(scenes):
+        period = draw_period_channel(
+            channel,
+            scene.mask,
+            config.timing.steps_per_period,
+            config.timing.substeps_per_step,
+        )
+        encoded, gt, base = scene.encoded, scene.gt_boxes, scene.columns
+        ground_truth.append(gt)
+        for name, (dets, loss, cls) in _bound_rows(detector, config, encoded, gt).items():
+            if name in allocators:
+                detections[name].append(dets)
+                rows.append({"method": name, **base, "det_loss": loss, "cls_loss": cls})
+        if periods is not None:
+            rows.extend(
+                _allocate_period(
+                    periods,
+                    allocators,
+                    allocating,
+                    period,
+                    encoded,
+                    gt,
+                    method_seq,
+                    base,
+                    detections,
+                    trace,
                 )
-            if on_episode is not None:
-                on_episode(episode)
+            )
+        if on_episode is not None:
+            on_episode(episode)
     return RunResult(pd.DataFrame(rows), detections, ground_truth)
 
 
