@@ -126,10 +126,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
 
     config = _sim_config(args)
+    frames = None
     if args.data is None:
         _check_net(args.net)
     else:
-        _check_data_run(args)
+        frames = _data_frames(args, config)
     from racooper_sumo.rl.policies import learned_allocators
 
     learned = learned_allocators(args.policy, args.flat_policy)
@@ -145,8 +146,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             )
     make_allocators(methods, learned)
     detector = load_detector(args.weights, config.perception, config.features)
-    if args.data is not None:
-        return _run_data(args, config, methods, learned, detector)
+    if frames is not None:
+        return _run_data(args, config, frames, methods, learned, detector)
     episodes = LIVE_EPISODES if args.episodes is None else args.episodes
     with tqdm(total=episodes, desc="periods", unit="period", disable=None, file=sys.stderr) as bar:
         result = run_episodes(
@@ -204,6 +205,18 @@ LIVE_ONLY_RUN_OPTIONS = (("net", "--net"), ("density", "--density"), ("speed", "
 is their own)."""
 
 
+def _data_frames(args: argparse.Namespace, config: SimConfig):
+    """``run --data``: the dataset and the frame indices to evaluate, refused in one line (no
+    live-traffic option, a readable root, a split it has) before weights are loaded."""
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.recorded import split_frames
+
+    _check_data_run(args)
+    dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
+    indices = split_frames(dataset, args.split, args.val_frames, args.test_frames)
+    return dataset, indices[: args.episodes] if args.episodes is not None else indices
+
+
 def _check_data_run(args: argparse.Namespace) -> None:
     """``run --data``: the root exists and no live-traffic option is given."""
     from racooper_sumo.rl.evaluate import EPISODE_GAP_S
@@ -245,19 +258,18 @@ def _traffic_line(traffic) -> str:
     )
 
 
-def _run_data(args: argparse.Namespace, config: SimConfig, methods, learned, detector) -> int:
+def _run_data(
+    args: argparse.Namespace, config: SimConfig, frames, methods, learned, detector
+) -> int:
     """``run --data``: every method on the frames of a split, one period each."""
     from tqdm import tqdm
 
     from racooper_sumo.io import write_csv_atomic, write_json_atomic
-    from racooper_sumo.recorded import RecordedScenes, data_traffic, describe_data, split_frames
+    from racooper_sumo.recorded import RecordedScenes, data_traffic, describe_data
     from racooper_sumo.rl.evaluate import run_frames, summarize
 
-    scenes = RecordedScenes(config, args.data, detector)
-    dataset = scenes.dataset
-    indices = split_frames(dataset, args.split, args.val_frames, args.test_frames)
-    if args.episodes is not None:
-        indices = indices[: args.episodes]
+    dataset, indices = frames
+    scenes = RecordedScenes(config, dataset, detector)
     traffic = data_traffic(dataset, indices)
     description = describe_data(
         dataset, args.split, indices, traffic, args.val_frames, args.test_frames
@@ -265,7 +277,7 @@ def _run_data(args: argparse.Namespace, config: SimConfig, methods, learned, det
     channel = config.channel
     sizes = description["split_sizes"]
     print(
-        f"{len(indices)} frames of the {args.split} split ({len(description['scenes'])} scenes"
+        f"{len(indices)} frames (split {args.split}, {len(description['scenes'])} scenes"
         + (
             f"; by scene: train {sizes['train']}, val {sizes['val']}, test {sizes['test']}"
             if sizes
@@ -460,6 +472,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
     _check_net(args.net)
     out = args.out
+    data = _experiment_data(args)
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
         png = ex.plot_convergence([d / "validation.csv" for d in logs], out)
@@ -484,6 +497,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
     for name in names:
         experiment = available[name]
+        if data is not None:
+            experiment = ex.on_data(experiment, data)
+            name = experiment.name
         path = ex.run_sweep(
             experiment,
             out,
@@ -494,6 +510,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             workers=args.workers,
             backend=args.backend,
             quick_warmup=args.quick,
+            data=data,
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
@@ -506,6 +523,31 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
     return 0
+
+
+def _experiment_data(args: argparse.Namespace):
+    """`experiments.DataFrames` of ``experiment --data``, None for a live sweep."""
+    from racooper_sumo import experiments as ex
+
+    if args.data is None:
+        return None
+    if args.name not in ex.DATA_EXPERIMENTS:
+        raise UsageError(
+            f"experiment {args.name} cannot run on recorded frames; with --data: "
+            f"{', '.join(ex.DATA_EXPERIMENTS)}"
+        )
+    if not args.data.is_dir():
+        raise UsageError(
+            f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
+            "V2X-Sim 2.0 copy"
+        )
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.recorded import split_frames
+
+    # Refuse a bad root or split here, in one line, before any worker starts.
+    split_frames(V2XSimDataset(args.data), args.split, args.val_frames, args.test_frames)
+    frames = args.episodes if args.episodes else (3 if args.quick else None)
+    return ex.DataFrames(str(args.data), args.split, args.val_frames, args.test_frames, frames)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -693,7 +735,10 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=_positive_int, help="seeds per point (default 3)")
     experiment.add_argument(
-        "--episodes", type=_positive_int, help="periods per point and seed (default 60)"
+        "--episodes",
+        type=_positive_int,
+        help="periods per point and seed (default 60; with --data: the first N frames, default "
+        "all)",
     )
     experiment.add_argument(
         "--methods",
@@ -710,6 +755,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         help="training log folder for convergence, repeatable (default runs/hppo)",
     )
+    _add_data_arguments(experiment)
     experiment.set_defaults(func=_cmd_experiment)
 
     bench = commands.add_parser("bench", help="print throughput figures")

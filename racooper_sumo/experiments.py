@@ -6,6 +6,11 @@ and appends one row per method to ``<out>/<name>.csv`` as soon as it finishes, s
 interrupted sweep resumes without redoing or losing points. Points run in parallel processes
 (spawned: libsumo allows one simulation per process), or on Ray with ``backend="ray"``.
 
+With ``data`` (`DataFrames`), the channel-side sweeps (`DATA_EXPERIMENTS`) run on the frames of
+a split of a recording or a V2X-Sim copy instead (`rl.evaluate.run_frames`, one period a frame,
+the same frames for every point and seed; the seed changes the channel and the methods' draws),
+into ``<out>/<name>_<split>.csv``.
+
 Confidence intervals: mean over seeds +- t_{0.975, n-1} s / sqrt(n).
 """
 
@@ -27,6 +32,21 @@ from racooper_sumo.config import SimConfig, TrafficConfig, with_overrides
 from racooper_sumo.io import write_csv_atomic
 
 PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
+
+
+DATA_EXPERIMENTS = ("ap", "bandwidth", "period", "low_bandwidth", "fading")
+"""Sweeps that only change the channel or the period, so they can run on recorded frames."""
+
+
+class DataFrames(NamedTuple):
+    """Frames a sweep runs on instead of live SUMO: a split of a dataset folder."""
+
+    root: str
+    split: str = "test"
+    val_frames: int = 15
+    test_frames: int = 300
+    frames: int | None = None
+    """The first this many frames of the split (None: all)."""
 
 
 class Point(NamedTuple):
@@ -148,13 +168,20 @@ def _merge(base: dict, extra: dict) -> dict:
 
 
 def run_point(
-    overrides: dict, seed: int, episodes: int, methods: Sequence[str], net: str, quick_warmup: bool
+    overrides: dict,
+    seed: int,
+    episodes: int,
+    methods: Sequence[str],
+    net: str,
+    quick_warmup: bool,
+    data: DataFrames | None = None,
 ) -> list[dict]:
-    """One (point, seed): every method over ``episodes`` live periods; one summary row each."""
+    """One (point, seed): every method over ``episodes`` live periods, or over the frames of
+    ``data``; one summary row each."""
     import torch
 
     from racooper_sumo.perception.detector import load_detector
-    from racooper_sumo.rl.evaluate import run_episodes, summarize
+    from racooper_sumo.rl.evaluate import run_episodes, run_frames, summarize
     from racooper_sumo.rl.policies import learned_allocators
 
     torch.set_num_threads(1)  # one process per core
@@ -165,8 +192,46 @@ def run_point(
     detector = load_detector(None, config.perception, config.features)
     learned = learned_allocators()
     chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
-    result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
+    if data is not None:
+        from racooper_sumo.recorded import RecordedScenes, split_frames
+
+        scenes = RecordedScenes(config, data.root, detector)
+        indices = split_frames(scenes.dataset, data.split, data.val_frames, data.test_frames)
+        indices = indices[: data.frames] if data.frames else indices
+        result = run_frames(config, scenes, indices, chosen, detector, extra_allocators=learned)
+    else:
+        result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
     return summarize(result).to_dict("records")
+
+
+def on_data(experiment: Experiment, data: DataFrames) -> Experiment:
+    """``experiment`` on the frames of ``data``: named ``<name>_<split>``, its description
+    naming the frames. Only `DATA_EXPERIMENTS` can."""
+    if experiment.name not in DATA_EXPERIMENTS:
+        raise ValueError(
+            f"experiment {experiment.name} changes the live traffic and cannot run on recorded "
+            f"frames; with --data: {', '.join(DATA_EXPERIMENTS)}"
+        )
+    return experiment._replace(
+        name=f"{experiment.name}_{data.split}",
+        description=f"{experiment.description}; {data.split} frames of {Path(data.root).name}",
+    )
+
+
+def _check_same_data(path: Path, data: DataFrames) -> None:
+    """A sweep on frames resumes only on the same frames: ``path`` keeps what they were."""
+    from racooper_sumo.io import write_json_atomic
+
+    wanted = {**data._asdict(), "root": str(Path(data.root).resolve())}
+    if path.is_file():
+        kept = json.loads(path.read_text())
+        if kept != wanted:
+            raise ValueError(
+                f"{path}: this sweep ran on other frames ({kept}); use another --out or remove "
+                "the sweep's files"
+            )
+        return
+    write_json_atomic(wanted, path)
 
 
 def _key(x: Any, seed: int) -> str:
@@ -210,10 +275,14 @@ def run_sweep(
     backend: str = "local",
     quick_warmup: bool = False,
     on_point: Callable[[str], None] = print,
+    data: DataFrames | None = None,
 ) -> Path:
-    """Run every (point, seed) not yet in ``<out_dir>/<name>.csv``; returns that CSV."""
+    """Run every (point, seed) not yet in ``<out_dir>/<name>.csv``; returns that CSV. With
+    ``data``, on its frames (``experiment`` as `on_data` names it)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{experiment.name}.csv"
+    if data is not None:
+        _check_same_data(out_dir / f"{experiment.name}_data.json", data)
     done = _done_keys(path)
     todo = [(p, s) for p in experiment.points for s in seeds if _key(p.x, s) not in done]
     if not todo:
@@ -229,7 +298,9 @@ def run_sweep(
         _append_rows(path, [{k: r.get(k, "") for k in header} for r in tagged])
         on_point(f"{experiment.name}: x={point.x} seed={seed} done")
 
-    args = [(p.overrides, s, episodes, list(methods), str(net), quick_warmup) for p, s in todo]
+    args = [
+        (p.overrides, s, episodes, list(methods), str(net), quick_warmup, data) for p, s in todo
+    ]
     if backend == "ray":
         import ray
 

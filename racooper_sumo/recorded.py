@@ -101,7 +101,8 @@ def split_frames(
             parts = split_by_scene(dataset, val_frames=val_frames, test_frames=test_frames)
         except ValueError as exc:
             raise DatasetError(
-                f"dataset {dataset.root}: {exc}, or evaluate every frame with split 'all'"
+                f"dataset {dataset.root}: {exc}, or evaluate every frame with split 'all' "
+                "(--split all)"
             ) from None
         indices = getattr(parts, split)
     if not indices:
@@ -167,11 +168,17 @@ def cav_links(dataset: V2XSimDataset, index: int, num_links: int, max_speed_mps:
 class RecordedScenes:
     """Frames of a dataset folder perceived on demand as periods (`scene(index)`)."""
 
-    def __init__(self, config: SimConfig, root: str | Path, detector: BevDetector) -> None:
+    def __init__(
+        self, config: SimConfig, data: str | Path | V2XSimDataset, detector: BevDetector
+    ) -> None:
         self.config = config
         self.detector = detector
-        self.dataset = V2XSimDataset(root, grid_half_extent_m=config.perception.grid_half_extent_m)
-        self.provenance = read_provenance(root)
+        self.dataset = (
+            data
+            if isinstance(data, V2XSimDataset)
+            else V2XSimDataset(data, grid_half_extent_m=config.perception.grid_half_extent_m)
+        )
+        self.provenance = read_provenance(self.dataset.root)
         self.max_speed_mps = max_speed_of(self.provenance)
 
     def links(self, index: int) -> CavLinks:
