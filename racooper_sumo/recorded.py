@@ -113,7 +113,7 @@ def split_frames(
 def max_speed_of(provenance: dict[str, Any] | None) -> float:
     """``v_cap`` [m/s]: the recording's maximum vehicle speed, V2X-Sim's cap without one."""
     try:
-        return float(provenance["config"]["traffic"]["max_speed_kmh"]) / 3.6  # type: ignore[index]
+        return float(provenance["config"]["traffic"]["max_speed_kmh"]) / 3.6
     except (KeyError, TypeError, ValueError):
         return V2X_SIM_MAX_SPEED_MPS
 
