@@ -342,3 +342,20 @@ def test_experiment_on_data_runs_the_sweep_point_on_the_frames():
     assert all(r["episodes"] == 3 for r in rows)
     with pytest.raises(ValueError, match="density changes the live traffic"):
         ex.on_data(ex.experiments(quick=True)["density"], data)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["density", "--data", str(FIXTURE)], "experiment density cannot run on recorded frames"),
+        (["ap", "--data", str(FIXTURE)], "1 scenes: a train/val/test split needs at least 3"),
+    ],
+)
+def test_experiment_data_refusals_give_one_line_and_exit_2(tmp_path, args, message):
+    out = tmp_path / "out"
+    result = _cli("experiment", *args, "--out", str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("racooper-sumo: error: "), result.stderr
+    assert message in lines[0]
+    assert not out.exists()
