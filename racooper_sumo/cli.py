@@ -126,6 +126,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
 
     config = _sim_config(args)
+    _resolve_data_arguments(args)
     frames = None
     if args.data is None:
         _check_net(args.net)
@@ -240,14 +241,13 @@ def _check_data_run(args: argparse.Namespace) -> None:
 
 
 def _traffic_line(traffic) -> str:
+    """The ``run --data`` header's traffic line (`recorded.DataTraffic`)."""
+    import math
+
+    speed = "-" if math.isnan(traffic.mean_speed_kmh) else f"{traffic.mean_speed_kmh:.1f}"
     shown = (
         f"frames show {traffic.vehicles_per_frame:.1f} annotated vehicles a frame, mean speed "
-        + (
-            "-"
-            if traffic.mean_speed_kmh != traffic.mean_speed_kmh
-            else f"{traffic.mean_speed_kmh:.1f}"
-        )
-        + " km/h"
+        f"{speed} km/h"
     )
     if traffic.recorded_density_veh_per_h is None:
         return f"traffic: {shown} (no recording provenance: a V2X-Sim copy)"
@@ -472,6 +472,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
     _check_net(args.net)
     out = args.out
+    _resolve_data_arguments(args)
     data = _experiment_data(args)
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
@@ -566,10 +567,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+DATA_SPLITS = ("test", "val", "train", "all")
+"""``--split`` choices (`racooper_sumo.recorded.SPLITS`, not imported here: it loads torch)."""
+
+DATA_DEFAULTS = {"split": "test", "val_frames": 15, "test_frames": 300}
+"""Defaults of the ``--data`` options, as `train` splits (Table II: 15 validation, 300 test)."""
+
+
 def _add_data_arguments(parser: argparse.ArgumentParser) -> None:
     """``--data ROOT --split ...``: evaluate on a recording's or V2X-Sim copy's frames."""
-    from racooper_sumo.recorded import SPLITS
-
     parser.add_argument(
         "--data",
         type=Path,
@@ -578,17 +584,24 @@ def _add_data_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--split",
-        choices=SPLITS,
-        default="test",
+        choices=DATA_SPLITS,
         help="frames of --data: the train/val/test split by scene that `train` uses, or all "
         "(default test)",
     )
     parser.add_argument(
-        "--val-frames", type=_positive_int, default=15, help="validation frames of the split (15)"
+        "--val-frames", type=_positive_int, help="validation frames of the split (15)"
     )
-    parser.add_argument(
-        "--test-frames", type=_positive_int, default=300, help="test frames of the split (300)"
-    )
+    parser.add_argument("--test-frames", type=_positive_int, help="test frames of the split (300)")
+
+
+def _resolve_data_arguments(args: argparse.Namespace) -> None:
+    """Fill the ``--data`` options' defaults, or refuse them without ``--data``."""
+    for name, default in DATA_DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+        elif args.data is None:
+            flag = "--" + name.replace("_", "-")
+            raise UsageError(f"{flag} chooses frames of --data ROOT; pass --data or drop {flag}")
 
 
 def build_parser() -> argparse.ArgumentParser:

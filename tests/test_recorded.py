@@ -3,6 +3,7 @@ agent poses (recomputed here from the JSON tables), the split train uses, the fr
 and the command line end to end on the bundled V2X-Sim fixture and on a tiny recording."""
 
 import dataclasses
+import inspect
 import json
 import shutil
 import subprocess
@@ -318,12 +319,14 @@ def _broken_root(tmp_path, what):
         ("unknown_split", ["--split", "tset"], "argument --split: invalid choice: 'tset'"),
         ("not_a_folder", [], "not a folder"),
         ("live_option", ["--split", "all", "--density", "900"], "--density sets live SUMO"),
+        ("no_data", ["--split", "all"], "--split chooses frames of --data ROOT"),
     ],
 )
 def test_bad_data_roots_give_one_line_and_exit_2(tmp_path, case, extra, message):
     root = tmp_path / "absent" if case == "not_a_folder" else _broken_root(tmp_path, case)
     out = tmp_path / "out"
-    result = _cli("run", "--data", str(root), *extra, "--methods", METHODS, "--out", str(out))
+    data = [] if case == "no_data" else ["--data", str(root)]
+    result = _cli("run", *data, *extra, "--methods", METHODS, "--out", str(out))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("racooper-sumo: error: "), result.stderr
@@ -359,3 +362,14 @@ def test_experiment_data_refusals_give_one_line_and_exit_2(tmp_path, args, messa
     assert len(lines) == 1 and lines[0].startswith("racooper-sumo: error: "), result.stderr
     assert message in lines[0]
     assert not out.exists()
+
+
+def test_cli_split_choices_and_defaults_are_the_librarys():
+    from racooper_sumo import cli
+    from racooper_sumo.recorded import SPLITS
+
+    assert cli.DATA_SPLITS == SPLITS
+    assert cli.DATA_DEFAULTS["split"] == "test"
+    defaults = inspect.signature(split_by_scene).parameters
+    assert cli.DATA_DEFAULTS["val_frames"] == defaults["val_frames"].default
+    assert cli.DATA_DEFAULTS["test_frames"] == defaults["test_frames"].default
