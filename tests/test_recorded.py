@@ -373,3 +373,23 @@ def test_cli_split_choices_and_defaults_are_the_librarys():
     defaults = inspect.signature(split_by_scene).parameters
     assert cli.DATA_DEFAULTS["val_frames"] == defaults["val_frames"].default
     assert cli.DATA_DEFAULTS["test_frames"] == defaults["test_frames"].default
+
+
+def test_run_frames_same_seed_same_table(untrained_detector_path):
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.recorded import RecordedScenes
+    from racooper_sumo.rl.evaluate import run_frames
+
+    config = SimConfig(seed=2)
+    detector = load_detector(untrained_detector_path, config.perception, config.features)
+    methods = METHODS.split(",")
+
+    def table(seed):
+        scenes = RecordedScenes(dataclasses.replace(config, seed=seed), FIXTURE, detector)
+        run = run_frames(scenes.config, scenes, [0, 1, 2], methods, detector)
+        return run.episodes
+
+    first, again, other = table(2), table(2), table(3)
+    pd.testing.assert_frame_equal(first, again)
+    rate = "sum_rate_mbps"
+    assert not np.allclose(first[rate].dropna().to_numpy(), other[rate].dropna().to_numpy())
