@@ -30,10 +30,11 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch
 
-from racooper_sumo.config import SimConfig
+from racooper_sumo.config import PerceptionConfig, SimConfig
 from racooper_sumo.perception.datasets import (
     DatasetError,
     FrameInfo,
+    LoadedFrame,
     V2XSimDataset,
     read_provenance,
     recording_sumo_seed,
@@ -186,17 +187,23 @@ class RecordedScenes:
 
     def scene(self, index: int) -> RecordedScene:
         """Frame ``index`` read, its agents encoded by the frozen backbone."""
-        num_links = self.config.channel.num_links
         links = self.links(index)
         frame = self.dataset[index]
-        present = np.concatenate([[True], links.mask])
-        # M + 1 agents whatever the dataset's count: absent and missing slots scan nothing.
-        empty = frame.points_rsu[0][:0]
-        points = [frame.points_rsu[k] if present[k] else empty for k in range(num_links + 1)]
-        sample = frame_sample(points, present, frame.gt_boxes, self.config.perception)
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [sample])
+        encoded = encode_frame(self.detector, frame, links.mask, self.config.perception)
         return RecordedScene(self.dataset.frame_info(index), links, encoded, frame.gt_boxes)
+
+
+def encode_frame(
+    detector: BevDetector, frame: LoadedFrame, mask: np.ndarray, perception: PerceptionConfig
+) -> EncodedBatch:
+    """The frozen backbone's features of the RSU and the M slots of ``mask`` (a batch of one):
+    M + 1 agents whatever the dataset's count, masked and missing slots scanning nothing."""
+    present = np.concatenate([[True], np.asarray(mask, dtype=bool)])
+    empty = frame.points_rsu[0][:0]
+    points = [frame.points_rsu[k] if present[k] else empty for k in range(len(present))]
+    sample = frame_sample(points, present, frame.gt_boxes, perception)
+    with torch.no_grad():
+        return encode_batch(detector, [sample])
 
 
 class DataTraffic(NamedTuple):

@@ -393,3 +393,23 @@ def test_run_frames_same_seed_same_table(untrained_detector_path):
     pd.testing.assert_frame_equal(first, again)
     rate = "sum_rate_mbps"
     assert not np.allclose(first[rate].dropna().to_numpy(), other[rate].dropna().to_numpy())
+
+
+def test_training_env_plays_the_same_links_on_a_dataset_with_fewer_cavs(untrained_detector_path):
+    """The env's recorded frames (training) use the links `run --data` evaluates on, and a
+    dataset with fewer CAVs than M slots (the fixture: 2 of 4) pads them."""
+    from racooper_sumo.rl.env import RACooperEnv
+
+    config = SimConfig()
+    env = RACooperEnv(config, source=FIXTURE, detector_path=untrained_detector_path, seed=0)
+    env.reset()
+    dataset = V2XSimDataset(FIXTURE)
+    for index in range(3):
+        frame = env._batched.sources[0].frames.get(index)
+        links = cav_links(dataset, index, config.channel.num_links, V2X_SIM_MAX_SPEED_MPS)
+        assert frame.ids == links.ids and np.array_equal(frame.mask, links.mask)
+        assert np.array_equal(frame.speed_mps, links.speed_mps)
+        assert frame.encoded.cav_features.shape[1] == config.channel.num_links
+    _, reward, _, _, _ = env.step(env.action_space.sample())
+    assert np.isfinite(reward)
+    env.close()

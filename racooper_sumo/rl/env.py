@@ -16,9 +16,9 @@ with both terms, unweighted, in ``info["reward_terms"]`` as ``rate`` and ``det_l
 Frame source: ``"live"`` runs SUMO (libsumo, one simulation per process) and the synthetic
 LiDARs, one SUMO period per episode; or a path to a recording / V2X-Sim copy, whose frames are
 played in order (frame i of a scene is SUMO period i), the backbone's features cached per frame
-(it is frozen, Algorithm 1 line 3). CAV speeds of a recording come from the displacement of each
-agent's pose between consecutive frames of a scene (0 on a scene's first frame or when the slot
-changed vehicle).
+(it is frozen, Algorithm 1 line 3). A recorded frame's links (CAV positions, speeds from the
+displacement between consecutive frames of a scene, RSU position) are `recorded.cav_links`,
+as in the evaluation on recorded frames (`run --data`).
 """
 
 from __future__ import annotations
@@ -35,12 +35,7 @@ from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.live import draw_period_channel
-from racooper_sumo.perception.detector import (
-    EncodedBatch,
-    encode_batch,
-    frame_sample,
-    load_detector,
-)
+from racooper_sumo.perception.detector import EncodedBatch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.period import CollaborativePeriods, observation
@@ -105,7 +100,8 @@ class RecordedFrames:
     def __init__(
         self, config: SimConfig, root: Path, detector, indices: Sequence[int] | None
     ) -> None:
-        from racooper_sumo.perception.datasets import V2XSimDataset
+        from racooper_sumo.perception.datasets import V2XSimDataset, read_provenance
+        from racooper_sumo.recorded import max_speed_of
 
         self.config = config
         self.detector = detector
@@ -114,6 +110,7 @@ class RecordedFrames:
         if not self.indices:
             raise ValueError(f"frame source {root}: no frames to play")
         self.cache: dict[int, _PeriodFrame] = {}
+        self.max_speed_mps = max_speed_of(read_provenance(root))
 
     def get(self, position: int) -> _PeriodFrame:
         index = self.indices[position % len(self.indices)]
@@ -137,39 +134,23 @@ class RecordedFrames:
         )
 
     def _load(self, index: int) -> _PeriodFrame:
+        from racooper_sumo.recorded import cav_links, encode_frame
+
         config = self.config
         frame = self.dataset[index]
-        cavs = config.channel.num_links
-        present = np.zeros(cavs, dtype=bool)
-        present[: min(cavs, len(frame.present) - 1)] = frame.present[1 : cavs + 1]
-        poses = np.full((cavs + 1, 4), np.nan)
-        poses[: len(frame.sensor_poses)] = frame.sensor_poses[: cavs + 1]
-        speed = np.zeros(cavs)
-        if frame.frame_index > 0:
-            before = self.dataset.frame_for_period(frame.scene, frame.frame_index - 1)
-            moved = np.hypot(*(poses[1:, :2] - before.sensor_poses[1 : cavs + 1, :2]).T)
-            plausible = np.isfinite(moved) & (
-                moved <= 2 * config.traffic.max_speed_mps * config.timing.period_s + 0.5
-            )
-            speed = np.where(plausible, moved / config.timing.period_s, 0.0)
-        sample = frame_sample(frame.points_rsu, frame.present, frame.gt_boxes, config.perception)
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [sample])
-        rsu_xy = (float(poses[0, 0]), float(poses[0, 1]))
-        ids = [f"{frame.scene}/agent{k + 1}" if present[k] else "" for k in range(cavs)]
+        links = cav_links(self.dataset, index, config.channel.num_links, self.max_speed_mps)
+        encoded = encode_frame(self.detector, frame, links.mask, config.perception)
         return _PeriodFrame(
-            ids,
-            np.where(present, np.nan_to_num(poses[1:, 0]), 0.0),
-            np.where(present, np.nan_to_num(poses[1:, 1]), 0.0),
-            np.where(present, speed, 0.0),
-            present,
+            links.ids,
+            links.x_m,
+            links.y_m,
+            links.speed_mps,
+            links.mask,
             EncodedBatch(
-                encoded.rsu_features.half(),
-                encoded.cav_features[:, :cavs].half(),
-                encoded.cav_mask[:, :cavs],
+                encoded.rsu_features.half(), encoded.cav_features.half(), encoded.cav_mask
             ),
             frame.gt_boxes,
-            rsu_xy,
+            links.rsu_xy_m,
         )
 
     def close(self) -> None:
