@@ -85,6 +85,8 @@ class PeriodScene(NamedTuple):
 
 
 class _Streams(NamedTuple):
+    """The four children of a run's SeedSequence, in spawn order."""
+
     sumo: np.random.SeedSequence
     channel: np.random.SeedSequence
     method: np.random.SeedSequence
