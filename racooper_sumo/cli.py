@@ -284,8 +284,13 @@ def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[
 
 def _cmd_run(args: argparse.Namespace) -> int:
     config = _sim_config(args)
-    _check_net(args.net, config.traffic.rsu_junction)
-    gap_s = _whole_sumo_steps(args.gap_s, config)
+    _resolve_data_arguments(args)
+    frames = None
+    if args.data is None:
+        _check_net(args.net, config.traffic.rsu_junction)
+        gap_s = _whole_sumo_steps(args.gap_s, config)
+    else:
+        frames = _data_frames(args, config)
     methods = None
     if args.methods is not None:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -301,14 +306,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
             methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
         make_allocators(methods, learned)
         detector = load_detector(args.weights, config.perception, config.features)
+        if frames is not None:
+            return _run_data(args, out, config, frames, methods, learned, detector)
+        episodes = LIVE_EPISODES if args.episodes is None else args.episodes
         with tqdm(
-            total=args.episodes, desc="periods", unit="period", disable=None, file=sys.stderr
+            total=episodes, desc="periods", unit="period", disable=None, file=sys.stderr
         ) as bar:
             result = run_episodes(
                 config,
                 args.net,
                 methods,
-                args.episodes,
+                episodes,
                 detector,
                 extra_allocators=learned,
                 on_episode=lambda _: bar.update(),
@@ -316,11 +324,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             )
         if not result.episodes["num_gt"].any():
             raise ValueError(
-                f"no vehicle entered the RSU's grid in any of the {args.episodes} periods "
+                f"no vehicle entered the RSU's grid in any of the {episodes} periods "
                 f"(max {config.traffic.max_speed_kmh:g} km/h, "
                 f"{config.traffic.density_veh_per_h:g} veh/h, warm-up "
-                f"{config.traffic.warmup_s:g} s), so AP is undefined; raise --speed or "
-                "--density, or traffic.warmup_s in a --config file"
+                f"{config.traffic.effective_warmup_s:g} s), so AP is undefined; raise --speed "
+                "or --density, or traffic.warmup_s in a --config file"
             )
         summary = summarize(result)
         write_csv_atomic(result.episodes, out / "episodes.csv")
@@ -328,12 +336,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     channel = config.channel
     gap_note = "" if gap_s == args.gap_s else f" (--gap-s {args.gap_s:g} in whole SUMO steps)"
     print(
-        f"{args.episodes} periods of {config.timing.period_ms} ms on {args.net.name}, "
+        f"{episodes} periods of {config.timing.period_ms} ms on {args.net.name}, "
         f"{gap_s:g} s apart{gap_note}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
     )
+    _print_summary(summary)
+    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+    return 0
+
+
+def _print_summary(summary) -> None:
     print(
         "AP in percent here; summary.csv holds fractions (ap50 = 0.95 is 95.0); sum rate in "
         "Mbit/s, cells a period"
@@ -356,7 +370,117 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if c in table
     ]
     print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.2f}", na_rep="-"))
-    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+
+
+LIVE_EPISODES = 20
+"""Periods of a live `run` without ``--episodes``."""
+
+LIVE_ONLY_RUN_OPTIONS = (("net", "--net"), ("density", "--density"), ("speed", "--speed"))
+"""`run` options that set the live SUMO traffic, refused with ``--data`` (the frames' traffic
+is their own)."""
+
+
+def _data_frames(args: argparse.Namespace, config: SimConfig):
+    """``run --data``: the dataset and the frame indices to evaluate, refused in one line (no
+    live-traffic option, a readable root, a split it has) before weights are loaded."""
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.recorded import split_frames
+
+    _check_data_run(args)
+    dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
+    indices = split_frames(dataset, args.split, args.val_frames, args.test_frames)
+    return dataset, indices[: args.episodes] if args.episodes is not None else indices
+
+
+def _check_data_run(args: argparse.Namespace) -> None:
+    """``run --data``: the root exists and no live-traffic option is given."""
+    from racooper_sumo.rl.evaluate import EPISODE_GAP_S
+
+    for name, flag in LIVE_ONLY_RUN_OPTIONS:
+        value = getattr(args, name)
+        if value is not None and not (name == "net" and value == BUNDLED_NET):
+            raise UsageError(
+                f"{flag} sets live SUMO traffic; with --data {args.data} the frames bring their "
+                f"own: drop {flag}"
+            )
+    if args.gap_s != EPISODE_GAP_S:
+        raise UsageError(
+            "--gap-s spaces live periods; with --data every frame is one period: drop --gap-s"
+        )
+    if not args.data.is_dir():
+        raise UsageError(
+            f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
+            "V2X-Sim 2.0 copy"
+        )
+
+
+def _traffic_line(traffic) -> str:
+    """The ``run --data`` header's traffic line (`recorded.DataTraffic`)."""
+    import math
+
+    speed = "-" if math.isnan(traffic.mean_speed_kmh) else f"{traffic.mean_speed_kmh:.1f}"
+    shown = (
+        f"frames show {traffic.vehicles_per_frame:.1f} annotated vehicles a frame, mean speed "
+        f"{speed} km/h"
+    )
+    if traffic.recorded_density_veh_per_h is None:
+        return f"traffic: {shown} (no recording provenance: a V2X-Sim copy)"
+    return (
+        f"traffic: recorded with {traffic.recorded_density_veh_per_h:g} veh/h/approach, max "
+        f"{traffic.recorded_max_speed_kmh:g} km/h on {traffic.net} (seed {traffic.seed}, SUMO "
+        f"seeds {', '.join(map(str, traffic.sumo_seeds or []))}); {shown}"
+    )
+
+
+def _run_data(
+    args: argparse.Namespace, out: Path, config: SimConfig, frames, methods, learned, detector
+) -> int:
+    """``run --data``: every method on the frames of a split, one period each."""
+    from tqdm import tqdm
+
+    from racooper_sumo.io import write_csv_atomic, write_json_atomic
+    from racooper_sumo.recorded import RecordedScenes, data_traffic, describe_data
+    from racooper_sumo.rl.evaluate import run_frames, summarize
+
+    dataset, indices = frames
+    scenes = RecordedScenes(config, dataset, detector)
+    traffic = data_traffic(dataset, indices)
+    description = describe_data(
+        dataset, args.split, indices, traffic, args.val_frames, args.test_frames
+    )
+    channel = config.channel
+    sizes = description["split_sizes"]
+    print(
+        f"{len(indices)} frames (split {args.split}, {len(description['scenes'])} scenes"
+        + (
+            f"; by scene: train {sizes['train']}, val {sizes['val']}, test {sizes['test']}"
+            if sizes
+            else ""
+        )
+        + f") of {args.data}, one {config.timing.period_ms} ms period each: "
+        f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, fading "
+        f"{channel.fading_mode}"
+    )
+    print(_traffic_line(traffic))
+    with tqdm(
+        total=len(indices), desc="frames", unit="frame", disable=None, file=sys.stderr
+    ) as bar:
+        result = run_frames(
+            config,
+            scenes,
+            indices,
+            methods,
+            detector,
+            extra_allocators=learned,
+            on_episode=lambda _: bar.update(),
+        )
+    summary = summarize(result)
+    write_csv_atomic(result.episodes, out / "episodes.csv")
+    write_csv_atomic(summary, out / "summary.csv")
+    write_json_atomic(description, out / "data.json")
+    _print_summary(summary)
+    written = ", ".join(str(args.out / name) for name in ("summary.csv", "episodes.csv"))
+    print(f"wrote {written} and {args.out / 'data.json'}")
     return 0
 
 
@@ -568,6 +692,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo.io import write_csv_atomic
 
     out = args.out
+    _resolve_data_arguments(args)
+    data = _experiment_data(args)
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
         png = ex.plot_convergence([d / "validation.csv" for d in logs], out)
@@ -603,6 +729,9 @@ def _run_experiment(args: argparse.Namespace) -> int:
                     for point in experiment.points
                 ]
             )
+        if data is not None:
+            experiment = ex.on_data(experiment, data)
+            name = experiment.name
         path = ex.run_sweep(
             experiment,
             out,
@@ -613,6 +742,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             workers=args.workers,
             backend=args.backend,
             quick_warmup=args.quick,
+            data=data,
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
@@ -633,7 +763,14 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     from racooper_sumo import regime
     from racooper_sumo.io import write_csv_atomic
 
+    if args.data is not None:
+        raise ValueError(
+            "experiment regime --data: the regime is measured on live scenes; drop --data "
+            "(run --data evaluates the methods on recorded frames)"
+        )
     config = load_config(args.config)
+    if args.rsu_junction:
+        config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
     if args.weights is not None and not Path(args.weights).is_file():
         raise ValueError(f"--weights {args.weights}: not found; pass an existing detector file")
     seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
@@ -660,6 +797,31 @@ def _with_rsu_junction(overrides: dict, junction: str) -> dict:
     return {**overrides, "traffic": traffic}
 
 
+def _experiment_data(args: argparse.Namespace):
+    """`experiments.DataFrames` of ``experiment --data``, None for a live sweep."""
+    from racooper_sumo import experiments as ex
+
+    if args.data is None:
+        return None
+    if args.name not in ex.DATA_EXPERIMENTS:
+        raise UsageError(
+            f"experiment {args.name} cannot run on recorded frames; with --data: "
+            f"{', '.join(ex.DATA_EXPERIMENTS)}"
+        )
+    if not args.data.is_dir():
+        raise UsageError(
+            f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
+            "V2X-Sim 2.0 copy"
+        )
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.recorded import split_frames
+
+    # Refuse a bad root or split here, in one line, before any worker starts.
+    split_frames(V2XSimDataset(args.data), args.split, args.val_frames, args.test_frames)
+    frames = args.episodes if args.episodes else (3 if args.quick else None)
+    return ex.DataFrames(str(args.data), args.split, args.val_frames, args.test_frames, frames)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from racooper_sumo.bench import run_benchmarks
 
@@ -676,6 +838,43 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
         run_rl_benchmarks(config, args.net, args.data)
     return 0
+
+
+DATA_SPLITS = ("test", "val", "train", "all")
+"""``--split`` choices (`racooper_sumo.recorded.SPLITS`, not imported here: it loads torch)."""
+
+DATA_DEFAULTS = {"split": "test", "val_frames": 15, "test_frames": 300}
+"""Defaults of the ``--data`` options, as `train` splits (Table II: 15 validation, 300 test)."""
+
+
+def _add_data_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--data ROOT --split ...``: evaluate on a recording's or V2X-Sim copy's frames."""
+    parser.add_argument(
+        "--data",
+        type=Path,
+        help="recording / V2X-Sim 2.0 root: evaluate on its frames (one period each) instead "
+        "of live SUMO",
+    )
+    parser.add_argument(
+        "--split",
+        choices=DATA_SPLITS,
+        help="frames of --data: the train/val/test split by scene that `train` uses, or all "
+        "(default test)",
+    )
+    parser.add_argument(
+        "--val-frames", type=_positive_int, help="validation frames of the split (15)"
+    )
+    parser.add_argument("--test-frames", type=_positive_int, help="test frames of the split (300)")
+
+
+def _resolve_data_arguments(args: argparse.Namespace) -> None:
+    """Fill the ``--data`` options' defaults, or refuse them without ``--data``."""
+    for name, default in DATA_DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+        elif args.data is None:
+            flag = "--" + name.replace("_", "-")
+            raise UsageError(f"{flag} chooses frames of --data ROOT; pass --data or drop {flag}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -704,9 +903,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     build.set_defaults(func=_cmd_scenario_build)
 
-    run = commands.add_parser("run", help="live SUMO periods through every allocation method")
+    run = commands.add_parser(
+        "run", help="live SUMO periods (or recorded frames) through every allocation method"
+    )
     _add_sim_arguments(run)
-    run.add_argument("--episodes", type=_positive_int, default=20, help="periods (default 20)")
+    run.add_argument(
+        "--episodes",
+        type=_positive_int,
+        help=f"periods (default {LIVE_EPISODES}; with --data: the first N frames, default all)",
+    )
     run.add_argument(
         "--methods",
         help="comma-separated methods among random, max_rate, max_features, "
@@ -723,6 +928,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--flat-policy", type=Path, help="flat PPO policy (default: shipped)")
     run.add_argument("--weights", type=Path, help="detector weights (default: the shipped ones)")
     run.add_argument("--out", type=Path, default=Path("results/run"), help="output folder")
+    _add_data_arguments(run)
     run.set_defaults(func=_cmd_run)
 
     record = commands.add_parser(
@@ -846,7 +1052,10 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=_positive_int, help="seeds per point (default 3)")
     experiment.add_argument(
-        "--episodes", type=_positive_int, help="periods per point and seed (default 60)"
+        "--episodes",
+        type=_positive_int,
+        help="periods per point and seed (default 60; with --data: the first N frames, default "
+        "all)",
     )
     experiment.add_argument(
         "--methods",
@@ -863,6 +1072,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         help="training log folder for convergence, repeatable (default runs/hppo)",
     )
+    _add_data_arguments(experiment)
     experiment.set_defaults(func=_cmd_experiment)
 
     bench = commands.add_parser("bench", help="print throughput figures")
