@@ -356,7 +356,7 @@ class PerceptionConfig:
     lidar_range_noise_std_m: float = 0.02
     fusion: str = "max"
     head_channels: int = 64
-    sparse_confidence_threshold: float = 0.0
+    sparse_confidence_threshold: float = 0.1
     score_threshold: float = 0.3
     nms_iou_threshold: float = 0.1
     max_detections: int = 100

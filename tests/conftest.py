@@ -15,13 +15,20 @@ def bundled_net() -> Path:
 
 @pytest.fixture(scope="session")
 def quick_config():
-    """Default configuration with a 120 s warm-up (connected vehicles in range in most runs)."""
+    """Default configuration with a 120 s warm-up (connected vehicles in range in most runs)
+    and a dense confidence map."""
     import dataclasses
 
     from racooper_sumo.config import SimConfig
 
     config = SimConfig(seed=5)
-    return dataclasses.replace(config, traffic=dataclasses.replace(config.traffic, warmup_s=120.0))
+    # A dense confidence map: the untrained detector of the plumbing tests is confident nowhere
+    # (p = 0.01 everywhere), so a sparse map would leave the CAVs nothing to send.
+    return dataclasses.replace(
+        config,
+        traffic=dataclasses.replace(config.traffic, warmup_s=120.0),
+        perception=dataclasses.replace(config.perception, sparse_confidence_threshold=0.0),
+    )
 
 
 @pytest.fixture(scope="session")

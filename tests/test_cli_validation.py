@@ -153,9 +153,12 @@ def test_period_150_with_the_default_gap_runs_and_rounds_the_gap(tmp_path, capsy
 
 def test_no_vehicle_in_the_grid_is_an_error_not_ap_zero(tmp_path, capsys):
     out = tmp_path / "o"
+    config = tmp_path / "short.toml"
+    config.write_text("[traffic]\nwarmup_s = 25.0\n")  # 56 s at 5 km/h: nobody reaches it
     code = main(
-        ["run", "--speed", "5", "--methods", "random", "--episodes", "1", "--out", str(out)]
-    )
+        ["run", "--speed", "5", "--config", str(config), "--methods", "random", "--episodes",
+         "1", "--out", str(out)]
+    )  # fmt: skip
     err = capsys.readouterr().err
     assert code == 2 and "no vehicle entered the RSU's grid" in err and "--speed" in err
     assert not out.exists()

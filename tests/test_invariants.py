@@ -73,7 +73,7 @@ def test_cells_sent_follow_the_links_capacity_over_an_episode(env, quick_config)
     over), recomputed from the period's own gains with rates written out by hand."""
     features, channel = quick_config.features, quick_config.channel
     bits_per_cell = features.channels * features.positions_per_cell * features.bits_per_value
-    assert bits_per_cell == 64 * 256 * 32
+    assert bits_per_cell == 128 * 4 * 32  # 2 x 2 positions of the 1 m map, 128 float32 each
     substep_s = quick_config.timing.substep_ms / 1e3
     powers_w = dbm_to_w(np.array(channel.power_levels_dbm))
     noise_w = float(dbm_to_w(channel.noise_dbm))
