@@ -201,6 +201,62 @@ REGIME_METHODS = ("oracle", "max_rate", "max_features", "weighted_max_rate", "ra
                   "rsu_alone", "all_features")  # fmt: skip
 
 
+THRESHOLDS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5)
+"""Sparse-confidence thresholds of the value-signal sweep (`threshold_rows`)."""
+
+
+def threshold_rows(
+    detector: BevDetector,
+    config: SimConfig,
+    encoded,
+    gt_boxes: np.ndarray,
+    cav_distance_m: np.ndarray,
+    thresholds: Sequence[float] = THRESHOLDS,
+) -> tuple[list[dict], dict[float, np.ndarray]]:
+    """Per threshold: the CAV rows of `scene_measures` (v_m under that threshold, the
+    threshold-free true value) and the detections with every sendable cell fused."""
+    rows, detections = [], {}
+    for threshold in thresholds:
+        perception = dataclasses.replace(
+            config.perception, sparse_confidence_threshold=float(threshold)
+        )
+        measures = scene_measures(
+            detector,
+            dataclasses.replace(config, perception=perception),
+            encoded,
+            gt_boxes,
+            cav_distance_m,
+            np.random.default_rng(0),
+            cell_counts=(),
+        )
+        rows.extend({"threshold": threshold, **row} for row in measures.cavs)
+        everything = [r for r in measures.curve if r["kind"] == "top_gain"][-1]
+        detections[threshold] = everything["detections"]
+    return rows, detections
+
+
+def threshold_table(rows: pd.DataFrame, detections: dict, ground_truth: dict) -> pd.DataFrame:
+    """Per threshold: v_m's rank correlation and hit rate (`value_rank_table`, mean over
+    seeds), the median sendable cells of a CAV and the AP of fusing every sendable cell."""
+    out = []
+    for threshold, group in rows.groupby("threshold"):
+        ranks = value_rank_table(group.reset_index(drop=True))
+        keys = sorted(detections[threshold])
+        ap = ap_at([detections[threshold][k] for k in keys], [ground_truth[k] for k in keys])
+        out.append(
+            {
+                "threshold": threshold,
+                "value_rank_rho": ranks["value_rank_rho"].mean(),
+                "best_cav_hit_rate": ranks["best_cav_hit_rate"].mean(),
+                "chance_hit_rate": ranks["chance_hit_rate"].mean(),
+                "sendable_cells_median": float(group["sendable_cells"].median()),
+                "ap50_all_sendable": ap["ap50"],
+                "ap70_all_sendable": ap["ap70"],
+            }
+        )
+    return pd.DataFrame(out)
+
+
 class RegimeResult(NamedTuple):
     curve: pd.DataFrame
     """AP / L_det per (seed, kind, cells): `curve_table`."""
@@ -210,6 +266,12 @@ class RegimeResult(NamedTuple):
     """`value_rank_table`."""
     methods: pd.DataFrame
     """One row per (seed, method): `summarize` of the run on the same periods."""
+    threshold_cavs: pd.DataFrame
+    """`threshold_rows` of every scene, with seed and episode."""
+    threshold_detections: dict
+    """threshold -> {(seed, episode): detections with every sendable cell fused}."""
+    ground_truth: dict
+    """(seed, episode) -> ground-truth boxes."""
 
 
 def measure_regime(
@@ -220,12 +282,16 @@ def measure_regime(
     episodes: int,
     methods: Sequence[str] = REGIME_METHODS,
     gap_s: float | None = None,
+    sweep: bool = False,
 ) -> RegimeResult:
-    """`scene_measures` on every live scene of ``run`` and the methods on the same periods."""
+    """`scene_measures` on every live scene of ``run`` and the methods on the same periods;
+    with ``sweep``, also `threshold_rows` of every scene."""
 
     from racooper_sumo.rl.evaluate import EPISODE_GAP_S, run_episodes, summarize
 
     curves, cav_rows, method_rows, ground_truth = [], [], [], {}
+    sweep_rows: list[dict] = []
+    sweep_detections: dict[float, dict] = {}
     for seed in seeds:
         seed_config = dataclasses.replace(config, seed=int(seed))
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5E6]))
@@ -238,6 +304,11 @@ def measure_regime(
             ground_truth[(seed, episode)] = scene.gt_boxes
             for row in measures.cavs:
                 cav_rows.append({"seed": seed, "episode": episode, **row})
+            if sweep:
+                rows, dets = threshold_rows(detector, cfg, scene.encoded, scene.gt_boxes, distance)
+                sweep_rows.extend({"seed": seed, "episode": episode, **r} for r in rows)
+                for threshold, found in dets.items():
+                    sweep_detections.setdefault(threshold, {})[(seed, episode)] = found
 
         result = run_episodes(
             seed_config,
@@ -257,6 +328,9 @@ def measure_regime(
         cavs=cavs,
         value_rank=value_rank_table(cavs),
         methods=pd.concat(method_rows, ignore_index=True),
+        threshold_cavs=pd.DataFrame(sweep_rows),
+        threshold_detections=sweep_detections,
+        ground_truth=ground_truth,
     )
 
 
@@ -277,14 +351,14 @@ BANDWIDTH_METHODS = ("max_rate", "random", "max_features")
 
 def _regime_seed(
     config: SimConfig, net: str, detector_path: str | None, seed: int, episodes: int,
-    methods: Sequence[str],
+    methods: Sequence[str], sweep: bool,
 ) -> RegimeResult:  # fmt: skip
     """One seed in its own process (libsumo: one simulation per process)."""
     torch.set_num_threads(1)
     from racooper_sumo.perception.detector import load_detector
 
     detector = load_detector(detector_path, config.perception, config.features)
-    return measure_regime(config, net, detector, [seed], episodes, methods)
+    return measure_regime(config, net, detector, [seed], episodes, methods, sweep=sweep)
 
 
 def paired_differences(methods: pd.DataFrame, pairs=PAIRS) -> pd.DataFrame:
@@ -327,7 +401,7 @@ def run_regime(
             pool.submit(
                 _regime_seed, overrides, str(net),
                 None if detector_path is None else str(detector_path), int(seed), episodes,
-                methods,
+                methods, j == 0,
             ): (j, int(seed))
             for j, (overrides, methods, _) in enumerate(jobs)
             for seed in seeds
@@ -351,6 +425,14 @@ def run_regime(
         "paired": paired_differences(methods),
         "bandwidth": bandwidth,
         "bandwidth_paired": bandwidth_gain(bandwidth),
+        "thresholds": threshold_table(
+            pd.concat([r.threshold_cavs for r in main], ignore_index=True),
+            {
+                t: {k: v for r in main for k, v in r.threshold_detections.get(t, {}).items()}
+                for t in THRESHOLDS
+            },
+            {k: v for r in main for k, v in r.ground_truth.items()},
+        ),
     }
 
 
@@ -412,6 +494,12 @@ def summary_lines(tables: dict[str, pd.DataFrame]) -> list[str]:
             f"{row['a']} - {row['b']}: AP@0.5 {100 * row['ap50']:+.2f} +- "
             f"{100 * row['ap50_ci95']:.2f}, AP@0.7 {100 * row['ap70']:+.2f} +- "
             f"{100 * row['ap70_ci95']:.2f} ({row['seeds']} seeds)"
+        )
+    for _, row in tables["thresholds"].iterrows():
+        lines.append(
+            f"threshold {row['threshold']:g}: rho {row['value_rank_rho']:.2f}, hit rate "
+            f"{row['best_cav_hit_rate']:.2f}, sendable cells {row['sendable_cells_median']:.0f}, "
+            f"AP@0.5 with every sendable cell {100 * row['ap50_all_sendable']:.1f}"
         )
     for _, row in tables["bandwidth_paired"].iterrows():
         lines.append(
