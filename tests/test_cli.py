@@ -174,7 +174,7 @@ def test_experiment_regime_end_to_end_writes_tables_figure_and_summary(
         "--out", str(out),
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    for name in ("curve", "value_rank", "cavs", "methods", "paired", "bandwidth"):
+    for name in ("curve", "value_rank", "cavs", "methods", "paired", "bandwidth", "thresholds"):
         assert (out / f"regime_{name}.csv").is_file(), name
     assert (out / "regime.png").stat().st_size > 0
     methods = pd.read_csv(out / "regime_methods.csv")
@@ -185,3 +185,7 @@ def test_experiment_regime_end_to_end_writes_tables_figure_and_summary(
     assert sorted(bandwidth["bandwidth_mhz"].unique()) == [2.5, 3.0, 3.5]
     summary = (out / "regime_summary.txt").read_text()
     assert "oracle - max_rate" in summary and "value: Spearman rho" in summary
+    thresholds = pd.read_csv(out / "regime_thresholds.csv")
+    assert thresholds["threshold"].tolist() == [0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5]
+    # A higher threshold never leaves a CAV more cells to send.
+    assert thresholds["sendable_cells_median"].is_monotonic_decreasing

@@ -285,6 +285,15 @@ def test_missing_sweep_names_the_file(tmp_path):
         dataset[1]
 
 
+def test_empty_sweep_file_is_refused_not_read_as_no_points(tmp_path):
+    root = copy_fixture(tmp_path)
+    (root / "sweeps" / "LIDAR_TOP_id_1" / "scene_mini_000001.pcd.bin").write_bytes(b"")
+    dataset = V2XSimDataset(root)
+    dataset[0]
+    with pytest.raises(DatasetError, match=r"scene_mini_000001\.pcd\.bin: empty"):
+        dataset[1]
+
+
 def test_bad_folders_and_files_are_refused(tmp_path):
     with pytest.raises(DatasetError, match="v1.0-mini.*v2.0.*v2.0-mini"):
         V2XSimDataset(tmp_path)

@@ -815,6 +815,11 @@ class V2XSimDataset:
                 "the dataset copy is incomplete"
             )
         raw = np.fromfile(path, dtype="<f4")
+        if raw.size == 0:
+            raise DatasetError(
+                f"sweep file {path}: empty; a LiDAR sweep holds at least its ground returns, so "
+                "the file was truncated or never written: copy or record the dataset again"
+            )
         if raw.size % POINT_COLUMNS:
             raise DatasetError(
                 f"sweep file {path}: {raw.size} float32 values, not a multiple of "
