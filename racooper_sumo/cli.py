@@ -761,7 +761,7 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     """`experiment regime`: the delivery regime's tables (CSV), figure (PNG) and summary."""
     from racooper_sumo import experiments as ex
     from racooper_sumo import regime
-    from racooper_sumo.io import write_csv_atomic
+    from racooper_sumo.io import write_csv_atomic, write_text_atomic
 
     if args.data is not None:
         raise ValueError(
@@ -783,10 +783,7 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
         write_csv_atomic(table, out / f"regime_{name}.csv")
     png = regime.plot_regime(tables, out / "regime.png")
     lines = regime.summary_lines(tables)
-    summary = out / "regime_summary.txt"
-    tmp = summary.with_name(f".{summary.name}.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(summary)
+    summary = write_text_atomic("\n".join(lines) + "\n", out / "regime_summary.txt")
     print("\n".join(lines))
     print(f"wrote {png}, {summary} and regime_*.csv in {out}")
     return 0

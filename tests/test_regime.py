@@ -8,9 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
+from test_mobility import make_snapshot  # the snapshot builder of the mobility tests
 
 from racooper_sumo.config import ConfigError, SimConfig, TrafficConfig, with_overrides
-from racooper_sumo.mobility import CavSlots, VehicleSnapshot, connected_share_draw
+from racooper_sumo.mobility import CavSlots, connected_share_draw
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.quantise import quantise
@@ -25,17 +26,6 @@ from racooper_sumo.rl.allocators import AllocationContext, OracleAllocator, join
 from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
 
 ATOL = 1e-5
-
-
-def _snapshot(ids, xy) -> VehicleSnapshot:
-    n = len(ids)
-    xy = np.asarray(xy, dtype=np.float64).reshape(n, 2)
-    ones = np.ones(n)
-    return VehicleSnapshot(
-        time_s=0.0, ids=np.array(ids, dtype=str), x_m=xy[:, 0], y_m=xy[:, 1],
-        heading_rad=0 * ones, speed_mps=0 * ones, length_m=4.5 * ones, width_m=1.8 * ones,
-        height_m=1.5 * ones, vtype=np.array(["car"] * n, dtype=str),
-    )  # fmt: skip
 
 
 # --- what a cell costs ------------------------------------------------------------------------
@@ -167,7 +157,7 @@ def test_cav_slots_keep_their_vehicle_while_in_range_and_refill_by_draw():
     xy.update({"v9": (150.0, 0.0), "v10": (0.0, 160.0), "v11": (0.0, -170.0)})
 
     def update():
-        return slots.update(_snapshot(list(xy), list(xy.values())), (0.0, 0.0))
+        return slots.update(make_snapshot(list(xy), list(xy.values())), (0.0, 0.0))
 
     first = update()
     in_range = [v for v in connected if np.hypot(*xy[v]) <= 100.0]
@@ -185,13 +175,13 @@ def test_cav_slots_keep_their_vehicle_while_in_range_and_refill_by_draw():
     waiting = [v for v in in_range if v not in expected]
     assert second.ids[1] == (waiting[0] if waiting else "")
     # Order of the snapshot's vehicles does not matter.
-    shuffled = slots.update(_snapshot(list(xy)[::-1], list(xy.values())[::-1]), (0.0, 0.0))
+    shuffled = slots.update(make_snapshot(list(xy)[::-1], list(xy.values())[::-1]), (0.0, 0.0))
     assert shuffled.ids.tolist() == second.ids.tolist()
 
 
 def test_cav_slots_pad_when_nobody_is_connected_and_refuse_bad_values():
     slots = CavSlots(num_slots=3, range_m=50.0, penetration=1e-9, seed=0)
-    selection = slots.update(_snapshot(["a", "b"], [(1.0, 1.0), (2.0, 2.0)]), (0.0, 0.0))
+    selection = slots.update(make_snapshot(["a", "b"], [(1.0, 1.0), (2.0, 2.0)]), (0.0, 0.0))
     assert selection.mask.tolist() == [False] * 3 and selection.indices.tolist() == [-1] * 3
     with pytest.raises(ValueError, match="penetration"):
         CavSlots(num_slots=3, range_m=50.0, penetration=0.0, seed=0)
