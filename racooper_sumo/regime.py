@@ -59,6 +59,32 @@ class SceneMeasures(NamedTuple):
     """One row per present CAV: v_m^1, true value, sendable cells, distance to the RSU."""
 
 
+def _received_and_confidences(detector: BevDetector, config: SimConfig, encoded):
+    """The CAV features as the RSU receives them (quantised), C_0 [1, H, W] and the CAVs'
+    dense confidence C_m [1, M, H, W], zero on padded slots."""
+    rsu, mask = encoded.rsu_features, encoded.cav_mask
+    cavs = quantise(encoded.cav_features, config.features.bits_per_value)
+    rsu_conf = detector.confidence(rsu)
+    cav_conf = detector.confidence(cavs.flatten(0, 1)).view(1, mask.shape[1], *rsu_conf.shape[-2:])
+    return cavs, rsu_conf, cav_conf * mask[:, :, None, None]
+
+
+def _fused_outcomes(detector: BevDetector, config: SimConfig, encoded, cavs, sent, gt_boxes):
+    """L_det [B] and detections of the RSU fusing the cells ``sent`` [B, M, H, W] of ``cavs``."""
+    rsu, mask = encoded.rsu_features, encoded.cav_mask
+    batch = len(sent)
+    fused = detector.fuse(
+        rsu.expand(batch, *rsu.shape[1:]),
+        cavs.expand(batch, *cavs.shape[1:]),
+        sent,
+        mask.expand(batch, -1),
+    )
+    head = detector.heads(fused)
+    targets = encode_targets([gt_boxes] * batch, config.perception, config.features)
+    loss = detection_loss(head, targets, config.perception).total.numpy()
+    return loss, detect(head, config.perception)
+
+
 @torch.no_grad()
 def scene_measures(
     detector: BevDetector,
@@ -70,20 +96,16 @@ def scene_measures(
     cell_counts: Sequence[int] = CELL_COUNTS,
 ) -> SceneMeasures:
     """The delivery curve and the per-CAV values of one scene (an `EncodedBatch` of one)."""
-    perception = config.perception
-    rsu, mask = encoded.rsu_features, encoded.cav_mask
-    cavs = quantise(encoded.cav_features, config.features.bits_per_value)
+    mask = encoded.cav_mask
     num_cavs = mask.shape[1]
-    rsu_conf = detector.confidence(rsu)
-    cav_conf = detector.confidence(cavs.flatten(0, 1)).view(1, num_cavs, *rsu_conf.shape[-2:])
-    cav_conf = sparse_confidence(cav_conf, perception.sparse_confidence_threshold)
-    cav_conf = cav_conf * mask[:, :, None, None]
+    cavs, rsu_conf, cav_conf = _received_and_confidences(detector, config, encoded)
+    cav_conf = sparse_confidence(cav_conf, config.perception.sparse_confidence_threshold)
     gain = gain_map(cav_conf, request_map(rsu_conf))  # [1, M, H, W]
     value = gain.sum(dim=(-2, -1))[0].numpy()
     sendable = gain[0] > 0
     none = torch.zeros_like(gain, dtype=torch.bool)
 
-    masks, labels = [], []
+    masks, labels = [none[0]], []  # the RSU alone first: the base of the true values
     counts = list(cell_counts) + [None]
     order_alpha = np.argsort(cav_distance_m + np.where(mask[0].numpy(), 0.0, np.inf))
     two = torch.zeros(num_cavs, dtype=torch.bool)
@@ -105,22 +127,11 @@ def scene_measures(
         alone = torch.zeros_like(gain[0], dtype=torch.bool)
         alone[m] = True
         masks.append(alone)
-    sent = torch.stack(masks)
-    batch = len(masks)
-    fused = detector.fuse(
-        rsu.expand(batch, *rsu.shape[1:]),
-        cavs.expand(batch, *cavs.shape[1:]),
-        sent,
-        mask.expand(batch, -1),
-    )
-    head = detector.heads(fused)
-    targets = encode_targets([gt_boxes] * batch, perception, config.features)
-    loss = detection_loss(head, targets, perception).total.numpy()
-    base_loss = float(loss[0])  # top_gain with n = 0 is the RSU alone
-    dets = detect(head, perception)
+    loss, dets = _fused_outcomes(detector, config, encoded, cavs, torch.stack(masks), gt_boxes)
+    base_loss = float(loss[0])
     curve = [
-        {"kind": kind, "cells": n, "cells_sent": sent_count, "det_loss": float(loss[i]),
-         "detections": dets[i]}
+        {"kind": kind, "cells": n, "cells_sent": sent_count, "det_loss": float(loss[1 + i]),
+         "detections": dets[1 + i]}
         for i, (kind, n, sent_count) in enumerate(labels)
     ]  # fmt: skip
     cav_rows = []
@@ -131,7 +142,7 @@ def scene_measures(
             {
                 "cav": m,
                 "value": float(value[m]),
-                "true_value": base_loss - float(loss[len(labels) + m]),
+                "true_value": base_loss - float(loss[1 + len(labels) + m]),
                 "sendable_cells": int(sendable[m].sum()),
                 "distance_m": float(cav_distance_m[m]),
             }
@@ -205,34 +216,37 @@ THRESHOLDS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5)
 """Sparse-confidence thresholds of the value-signal sweep (`threshold_rows`)."""
 
 
+@torch.no_grad()
 def threshold_rows(
     detector: BevDetector,
     config: SimConfig,
     encoded,
     gt_boxes: np.ndarray,
-    cav_distance_m: np.ndarray,
+    cav_rows: Sequence[dict],
     thresholds: Sequence[float] = THRESHOLDS,
 ) -> tuple[list[dict], dict[float, np.ndarray]]:
-    """Per threshold: the CAV rows of `scene_measures` (v_m under that threshold, the
-    threshold-free true value) and the detections with every sendable cell fused."""
-    rows, detections = [], {}
+    """Per threshold: each CAV's v_m and sendable cells under that threshold beside its true
+    value (threshold-free: from ``cav_rows`` of `scene_measures`), and the detections with
+    every sendable cell fused. The confidences are computed once, the fusions in one batch."""
+    cavs, rsu_conf, dense = _received_and_confidences(detector, config, encoded)
+    request = request_map(rsu_conf)
+    rows, sent = [], []
     for threshold in thresholds:
-        perception = dataclasses.replace(
-            config.perception, sparse_confidence_threshold=float(threshold)
-        )
-        measures = scene_measures(
-            detector,
-            dataclasses.replace(config, perception=perception),
-            encoded,
-            gt_boxes,
-            cav_distance_m,
-            np.random.default_rng(0),
-            cell_counts=(),
-        )
-        rows.extend({"threshold": threshold, **row} for row in measures.cavs)
-        everything = [r for r in measures.curve if r["kind"] == "top_gain"][-1]
-        detections[threshold] = everything["detections"]
-    return rows, detections
+        gain = gain_map(sparse_confidence(dense, float(threshold)), request)[0]
+        value = gain.sum(dim=(-2, -1)).numpy()
+        sent.append(gain > 0)
+        for row in cav_rows:
+            m = row["cav"]
+            rows.append(
+                {
+                    "threshold": threshold,
+                    **row,
+                    "value": float(value[m]),
+                    "sendable_cells": int((gain[m] > 0).sum()),
+                }
+            )
+    _, dets = _fused_outcomes(detector, config, encoded, cavs, torch.stack(sent), gt_boxes)
+    return rows, dict(zip(thresholds, dets, strict=True))
 
 
 def threshold_table(rows: pd.DataFrame, detections: dict, ground_truth: dict) -> pd.DataFrame:
@@ -305,7 +319,9 @@ def measure_regime(
             for row in measures.cavs:
                 cav_rows.append({"seed": seed, "episode": episode, **row})
             if sweep:
-                rows, dets = threshold_rows(detector, cfg, scene.encoded, scene.gt_boxes, distance)
+                rows, dets = threshold_rows(
+                    detector, cfg, scene.encoded, scene.gt_boxes, measures.cavs
+                )
                 sweep_rows.extend({"seed": seed, "episode": episode, **r} for r in rows)
                 for threshold, found in dets.items():
                     sweep_detections.setdefault(threshold, {})[(seed, episode)] = found
