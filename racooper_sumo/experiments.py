@@ -323,7 +323,7 @@ def run_sweep(
     return path
 
 
-def _mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:
+def mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:
     """Mean of ``values`` (non-numbers dropped) and the 95% t-interval half-width
     t_{0.975, n-1} s / sqrt(n) over ``n`` seeds; (nan, 0) without values, half-width 0 for one."""
     from scipy import stats
@@ -350,7 +350,7 @@ def confidence_table(path: Path) -> pd.DataFrame:
     for (x, method), group in frame.groupby(["x", "method"], sort=False):
         row = {"x": x, "method": method, "seeds": len(group)}
         for metric in metrics:
-            row[metric], row[f"{metric}_ci95"] = _mean_ci95(group[metric], len(group))
+            row[metric], row[f"{metric}_ci95"] = mean_ci95(group[metric], len(group))
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -377,14 +377,14 @@ def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
         row = {"x": x, "method": method, "reference": reference, "seeds": len(common)}
         for metric in metrics:
             diff = ref.loc[common, metric].astype(float) - other.loc[common, metric].astype(float)
-            row[metric], row[f"{metric}_ci95"] = _mean_ci95(diff, len(common))
+            row[metric], row[f"{metric}_ci95"] = mean_ci95(diff, len(common))
         rows.append(row)
     columns = ["x", "method", "reference", "seeds"]
     columns += [c for m in metrics for c in (m, f"{m}_ci95")]
     return pd.DataFrame(rows, columns=columns)
 
 
-def _save_figure(fig, png: Path) -> Path:
+def save_figure(fig, png: Path) -> Path:
     """Write ``fig`` to ``png`` through a temporary file in the same folder, then close it."""
     import matplotlib.pyplot as plt
 
@@ -447,7 +447,7 @@ def _errorbar_panels(
     axes[0][0].legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    return _save_figure(fig, png)
+    return save_figure(fig, png)
 
 
 def _ap_name(metric: str) -> str:
@@ -514,7 +514,7 @@ def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> P
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _save_figure(fig, out_dir / "convergence.png")
+    return save_figure(fig, out_dir / "convergence.png")
 
 
 def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[str]) -> list[Path]:
@@ -555,7 +555,7 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
     axes[1][0].set_ylabel("remaining value v_m")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    curves = _save_figure(fig, out_dir / "case_study_steps.png")
+    curves = save_figure(fig, out_dir / "case_study_steps.png")
 
     shown = [m for m in chosen if m in result.detections]
     fig, axes = plt.subplots(1, len(shown), figsize=(3.4 * len(shown), 3.6), squeeze=False)
@@ -576,7 +576,7 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
         ax.tick_params(labelsize=6)
     fig.suptitle("green: ground truth, red: detections, triangle: RSU", fontsize=8)
     fig.tight_layout()
-    bev = _save_figure(fig, out_dir / "case_study_bev.png")
+    bev = save_figure(fig, out_dir / "case_study_bev.png")
     return [curves, bev]
 
 

@@ -28,7 +28,7 @@ import torch
 from scipy.stats import spearmanr
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.experiments import _mean_ci95, _save_figure
+from racooper_sumo.experiments import mean_ci95, save_figure
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
 from racooper_sumo.perception.model import BevDetector
@@ -388,7 +388,7 @@ def paired_differences(methods: pd.DataFrame, pairs=PAIRS) -> pd.DataFrame:
         row = {"a": a, "b": b}
         for metric in ("ap50", "ap70", "det_loss"):
             diff = (by.loc[a][metric] - by.loc[b][metric]).dropna()
-            row[metric], row[f"{metric}_ci95"] = _mean_ci95(diff, len(diff))
+            row[metric], row[f"{metric}_ci95"] = mean_ci95(diff, len(diff))
         row["seeds"] = int(len(diff))
         rows.append(row)
     return pd.DataFrame(rows)
@@ -462,7 +462,7 @@ def bandwidth_gain(bandwidth: pd.DataFrame) -> pd.DataFrame:
         row = {"method": method, "from_mhz": low, "to_mhz": high}
         for metric in ("ap50", "ap70"):
             diff = (by.loc[high][metric] - by.loc[low][metric]).dropna()
-            row[metric], row[f"{metric}_ci95"] = _mean_ci95(diff, len(diff))
+            row[metric], row[f"{metric}_ci95"] = mean_ci95(diff, len(diff))
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -578,4 +578,4 @@ def plot_regime(tables: dict[str, pd.DataFrame], png: Path) -> Path:
     ax.legend(fontsize=7)
     fig.suptitle("Delivery regime at the configured bandwidth and period", fontsize=9)
     fig.tight_layout()
-    return _save_figure(fig, png)
+    return save_figure(fig, png)
