@@ -396,6 +396,11 @@ class PerceptionConfig:
             f"perception.fusion={self.fusion!r} must be 'max' or 'attention'",
         )
         _require(
+            isinstance(self.head_channels, int) and self.head_channels >= 1,
+            f"perception.head_channels={self.head_channels!r} must be a whole number >= 1 "
+            "(the heads' width after the per-cell reduction)",
+        )
+        _require(
             0 <= self.sparse_confidence_threshold < 1,
             f"perception.sparse_confidence_threshold={self.sparse_confidence_threshold} must be "
             "in [0, 1) (0: a dense confidence map)",

@@ -189,6 +189,10 @@ def test_cav_slots_pad_when_nobody_is_connected_and_refuse_bad_values():
         TrafficConfig(cav_penetration=1.5)
     with pytest.raises(ConfigError, match="traffic.cav_rule"):
         TrafficConfig(cav_rule="closest")
+    with pytest.raises(ConfigError, match="perception.head_channels"):
+        with_overrides(SimConfig(), {"perception": {"head_channels": 0}})
+    with pytest.raises(ConfigError, match="perception.sparse_confidence_threshold"):
+        with_overrides(SimConfig(), {"perception": {"sparse_confidence_threshold": 1.0}})
 
 
 def test_warmup_lengthens_below_the_reference_speed():
