@@ -539,6 +539,8 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
             f"--resume: no training state {out.with_suffix('.train_state.pt')} to continue; "
             "run without --resume to start fresh, or pass the --out of the run to continue"
         )
+    if args.init is not None and not args.init.is_file():
+        raise ValueError(f"--init {args.init}: not found; pass an existing detector file")
     from racooper_sumo.perception.detector import train_detector, warm_start
     from racooper_sumo.perception.model import BevDetector
 
@@ -556,8 +558,6 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
         torch.manual_seed(config.seed)
         model = BevDetector(config.perception, config.features)
     if args.init is not None and not args.resume:
-        if not args.init.is_file():
-            raise ValueError(f"--init {args.init}: not found; pass an existing detector file")
         copied = warm_start(model, args.init)
         print(f"--init {args.init}: {len(copied)} tensors of matching shape copied")
     train_detector(

@@ -17,6 +17,7 @@ from racooper_sumo.perception.detector import (
     split_by_scene,
     train_detector,
     training_loss,
+    warm_start,
 )
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import average_precision
@@ -114,3 +115,18 @@ def test_load_detector_refuses_other_shapes_and_missing_files(tmp_path):
         load_detector(path, PERCEPTION, dataclasses.replace(FEATURES, channels=32))
     with pytest.raises(ValueError, match="not found"):
         load_detector(tmp_path / "absent.pt")
+
+
+def test_warm_start_copies_matching_tensors_and_refuses_other_files(tmp_path):
+    source = BevDetector(PERCEPTION, FEATURES)
+    path = tmp_path / "source.pt"
+    save_detector(source, path, {})
+    target = BevDetector(PERCEPTION, FEATURES)
+    copied = warm_start(target, path)
+    assert copied and all(
+        torch.equal(target.state_dict()[name], source.state_dict()[name]) for name in copied
+    )
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match=r"junk\.pt \(--init\): not a racooper-sumo"):
+        warm_start(target, junk)

@@ -221,8 +221,8 @@ def load_error_reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {lines[0][:200]}" if lines else type(exc).__name__
 
 
-def _weights_error(path: Path, what: str) -> ValueError:
-    return ValueError(f"detector weights {path} (--weights): {what}")
+def _weights_error(path: Path, what: str, option: str = "--weights") -> ValueError:
+    return ValueError(f"detector weights {path} ({option}): {what}")
 
 
 def load_detector(
@@ -291,8 +291,11 @@ def load_detector(
 def warm_start(model: BevDetector, path: str | Path) -> list[str]:
     """Copy into ``model`` every tensor of the detector checkpoint at ``path`` whose name and
     shape match (a head start when the architecture changed in part). Returns the names."""
-    checkpoint = safe_torch_load(Path(path))
-    source = checkpoint["state_dict"]
+    try:
+        source = safe_torch_load(Path(path))["state_dict"]
+    except Exception as exc:  # unpickling, zip, EOF, key and type errors alike
+        reason = f"not a racooper-sumo detector checkpoint ({load_error_reason(exc)})"
+        raise _weights_error(Path(path), reason, "--init") from None
     target = model.state_dict()
     copied = [k for k, v in source.items() if k in target and target[k].shape == v.shape]
     model.load_state_dict({**target, **{k: source[k] for k in copied}})
