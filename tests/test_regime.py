@@ -13,6 +13,7 @@ from test_mobility import make_snapshot  # the snapshot builder of the mobility 
 from racooper_sumo.config import ConfigError, SimConfig, TrafficConfig, with_overrides
 from racooper_sumo.mobility import CavSlots, connected_share_draw
 from racooper_sumo.perception.detector import EncodedBatch
+from racooper_sumo.perception.loss import detection_loss
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.quantise import quantise
 from racooper_sumo.perception.selection import (
@@ -244,7 +245,39 @@ def test_incremental_period_equals_dense_fusion_and_heads(detector):
                     periods.cav_mask,
                 )
             )  # fmt: skip
-        assert torch.allclose(periods.last_head.cls_logits, dense.cls_logits, atol=1e-4)
+        head = periods.last_head
+        assert torch.allclose(head.cls_logits, dense.cls_logits, atol=1e-4)
+        assert torch.allclose(head.reg, dense.reg, atol=1e-4)
+        assert torch.allclose(head.dir_logits, dense.dir_logits, atol=1e-4)
+        assert torch.allclose(periods.rsu_confidence, detector.confidence_from(dense), atol=1e-5)
+        loss = detection_loss(dense, periods.targets, periods.config.perception).total.numpy()
+        np.testing.assert_allclose(periods.det_loss, loss, rtol=1e-4, atol=1e-5)
+
+
+def test_incremental_heads_equal_the_dense_heads_cell_by_cell(detector):
+    """IncrementalHeads after scattered cell updates (edges and corners included) equals the
+    detector's heads on the whole updated map; maps not updated keep their outputs."""
+    from racooper_sumo.perception.model import IncrementalHeads
+
+    gen = torch.Generator().manual_seed(3)
+    channels = detector.perception.head_channels
+    reduced = torch.rand(3, channels, 32, 32, generator=gen)
+    heads = IncrementalHeads(detector, 3, 32, 32)
+    heads.reset(torch.arange(3), reduced)
+    before = heads.outputs[1].clone()
+    for rows, cols in (([0, 31, 5], [0, 31, 6]), ([15, 16, 0], [1, 30, 31])):
+        maps = torch.tensor([0, 2, 2])
+        row, col = torch.tensor(rows), torch.tensor(cols)
+        values = torch.rand(3, channels, generator=gen)
+        reduced[maps, :, row, col] = values
+        changed = heads.update(maps, row, col, values)
+        assert changed.tolist() == [0, 2]
+        with torch.no_grad():
+            dense = detector.heads_on_reduced(reduced)
+        got = heads.head_output()
+        for name in ("cls_logits", "reg", "dir_logits"):
+            assert torch.allclose(getattr(got, name), getattr(dense, name), atol=1e-4), name
+    assert torch.equal(heads.outputs[1], before)
 
 
 def test_det_loss_after_predicts_the_step_it_looks_ahead_to(detector):

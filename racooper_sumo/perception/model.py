@@ -192,3 +192,92 @@ class BevDetector(nn.Module):
 
     def confidence(self, features: Tensor) -> Tensor:
         return self.confidence_from(self.heads(features))
+
+
+class IncrementalHeads:
+    """The heads of a frozen (eval-mode) detector kept up to date cell by cell, for E maps.
+
+    A period's fused map changes only at the cells received in a step, and the trunk's 3x3
+    layers carry a change one cell further per layer, so after a step only the received cells
+    dilated by one cell per layer are recomputed: each trunk layer (convolution with its batch
+    norm folded in, then ReLU) as a gather of the 3x3 neighbourhoods and one matrix product,
+    the 1x1 heads on the last layer's recomputed cells. A map whose cells did not change keeps
+    its outputs. The caches are channel-last with a zero border (the convolutions' padding):
+    ``inputs[l]`` [E, X + 2, Y + 2, C] is layer l's input; ``outputs`` [E, X, Y, O] holds the
+    classification, regression and direction channels of `BevDetector`'s heads, in order.
+
+    Equal to ``detector.heads_on_reduced`` up to float rounding (a test holds them within
+    1e-4); a whole map costs the same as the dense heads, one received cell about 1/20 of it.
+    """
+
+    def __init__(self, detector: BevDetector, num_maps: int, size_x: int, size_y: int) -> None:
+        if detector.training:
+            raise ValueError("IncrementalHeads needs the detector in eval mode (frozen heads)")
+        self.layers: list[tuple[Tensor, Tensor]] = []
+        """Per trunk layer: weight [3, 3, C_in, C_out] and bias [C_out], batch norm folded."""
+        for block in detector.trunk:
+            conv, norm = block[0], block[1]
+            scale = norm.weight / torch.sqrt(norm.running_var + norm.eps)
+            weight = (conv.weight * scale[:, None, None, None]).detach()
+            bias = (norm.bias - norm.running_mean * scale).detach()
+            self.layers.append((weight.permute(2, 3, 1, 0).contiguous(), bias))
+        heads = (detector.cls_head, detector.reg_head, detector.dir_head)
+        self.head_weight = torch.cat([h.weight[:, :, 0, 0] for h in heads]).t().detach()
+        self.head_bias = torch.cat([h.bias for h in heads]).detach()
+        self.anchors = detector.cls_head.out_channels
+        self.size = (size_x, size_y)
+        self.inputs = [
+            torch.zeros(num_maps, size_x + 2, size_y + 2, w.shape[2]) for w, _ in self.layers
+        ]
+        self.outputs = torch.zeros(num_maps, size_x, size_y, len(self.head_bias))
+        offsets = [dx * (size_y + 2) + dy for dx in range(3) for dy in range(3)]
+        self._offsets = torch.tensor(offsets, dtype=torch.long)
+
+    @torch.no_grad()
+    def reset(self, maps: Tensor, reduced: Tensor) -> HeadOutput:
+        """Load whole reduced maps [B, C, X, Y] into rows ``maps`` [B]; their heads' output."""
+        x = reduced
+        for index, (weight, bias) in enumerate(self.layers):
+            self.inputs[index][maps, 1:-1, 1:-1] = x.permute(0, 2, 3, 1)
+            kernel = weight.permute(3, 2, 0, 1)
+            x = torch.relu(torch.nn.functional.conv2d(x, kernel, bias, padding=1))
+        rows = x.permute(0, 2, 3, 1) @ self.head_weight + self.head_bias
+        self.outputs[maps] = rows
+        return self.head_output(maps)
+
+    @torch.no_grad()
+    def update(self, maps: Tensor, row: Tensor, col: Tensor, values: Tensor) -> Tensor:
+        """Set the reduced map's cells (``maps``, ``row``, ``col``) [N] to ``values`` [N, C]
+        and recompute what they reach. Returns the maps that changed, sorted and unique."""
+        if len(maps) == 0:
+            return maps
+        self.inputs[0][maps, row + 1, col + 1] = values
+        changed = torch.unique(maps)
+        reach = torch.zeros(len(changed), 1, *self.size)
+        reach[torch.searchsorted(changed, maps), 0, row, col] = 1.0
+        size_x, size_y = self.size
+        for index, (weight, bias) in enumerate(self.layers):
+            reach = torch.nn.functional.max_pool2d(reach, 3, stride=1, padding=1)
+            local, i, j = reach[:, 0].nonzero(as_tuple=True)
+            env = changed[local]
+            source = self.inputs[index]
+            corner = (env * (size_x + 2) + i) * (size_y + 2) + j
+            flat = source.view(-1, source.shape[-1])
+            patches = flat[(corner[:, None] + self._offsets).flatten()]
+            out = torch.relu(patches.view(len(env), -1) @ weight.flatten(0, 2) + bias)
+            if index + 1 < len(self.layers):
+                self.inputs[index + 1][env, i + 1, j + 1] = out
+        self.outputs[env, i, j] = out @ self.head_weight + self.head_bias
+        return changed
+
+    def head_output(self, maps: Tensor | None = None) -> HeadOutput:
+        """The heads' output of rows ``maps`` (all when None), as `BevDetector.heads` gives it."""
+        out = self.outputs if maps is None else self.outputs[maps]
+        out = out.permute(0, 3, 1, 2)
+        batch, _, size_x, size_y = out.shape
+        a = self.anchors
+        return HeadOutput(
+            cls_logits=out[:, :a],
+            reg=out[:, a : a * (1 + REG_DIM)].reshape(batch, a, REG_DIM, size_x, size_y),
+            dir_logits=out[:, a * (1 + REG_DIM) :].reshape(batch, a, 2, size_x, size_y),
+        )

@@ -26,7 +26,7 @@ from __future__ import annotations
 import pickle
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -39,7 +39,12 @@ from racooper_sumo.live import draw_period_channel
 from racooper_sumo.perception.detector import EncodedBatch, encode_batch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.rl.allocators import NO_RB
-from racooper_sumo.rl.period import CollaborativePeriods, observation
+from racooper_sumo.rl.period import (
+    CollaborativePeriods,
+    PrecomputedMaps,
+    observation,
+    precompute_maps,
+)
 from racooper_sumo.scenario import BUNDLED_NET
 
 VALUE_SCALE = 50.0
@@ -58,14 +63,60 @@ OBS_BOUND = 50.0
 class _PeriodFrame:
     """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth.
 
-    In `RecordedFrames`' cache ``encoded`` holds the frame's `FrameSample` (voxels), which
-    `RecordedFrames.get` encodes."""
+    ``maps``: the frame's `PrecomputedMaps` where known (recorded frames), else None."""
 
-    __slots__ = ("ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m")
+    __slots__ = (
+        "ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m", "maps"
+    )  # fmt: skip
 
-    def __init__(self, ids, x_m, y_m, speed_mps, mask, encoded, gt_boxes, rsu_xy_m) -> None:
+    def __init__(
+        self, ids, x_m, y_m, speed_mps, mask, encoded, gt_boxes, rsu_xy_m, maps=None
+    ) -> None:
         self.ids, self.x_m, self.y_m, self.speed_mps = ids, x_m, y_m, speed_mps
         self.mask, self.encoded, self.gt_boxes, self.rsu_xy_m = mask, encoded, gt_boxes, rsu_xy_m
+        self.maps = maps
+
+
+class _SparseEncoding(NamedTuple):
+    """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
+    F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
+    and the maps computed from the whole features. About 1.5 MB a frame at the defaults,
+    against 10 MB for the whole float32 features."""
+
+    maps: PrecomputedMaps
+    cav_mask: torch.Tensor
+    """[1, M], bool."""
+    cav_values: torch.Tensor
+    """F_m at ``maps.cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
+    rsu_values: torch.Tensor
+    """F_0 at the cells where any CAV's sparse confidence is positive (row-major). [U, C]."""
+
+    @classmethod
+    def of(cls, detector, config: SimConfig, encoded: EncodedBatch) -> _SparseEncoding:
+        maps = precompute_maps(detector, config, encoded)
+        sendable = maps.cav_confidence[0] > 0  # [M, X, Y]
+        cav, row, col = sendable.nonzero(as_tuple=True)
+        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
+        return cls(
+            maps=maps,
+            cav_mask=encoded.cav_mask.clone(),
+            cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
+            rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().clone(),
+        )
+
+    def expand(self) -> EncodedBatch:
+        """Features [1, C, X, Y] / [1, M, C, X, Y], zero where no CAV can send."""
+        conf = self.maps.cav_confidence[0]
+        cavs, size_x, size_y = conf.shape
+        channels = self.cav_values.shape[1]
+        sendable = conf > 0
+        cav_features = torch.zeros(1, cavs, channels, size_x, size_y)
+        cav, row, col = sendable.nonzero(as_tuple=True)
+        cav_features[0, cav, :, row, col] = self.cav_values
+        rsu_features = torch.zeros(1, channels, size_x, size_y)
+        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
+        rsu_features[0, :, union_row, union_col] = self.rsu_values.t()
+        return EncodedBatch(rsu_features, cav_features, self.cav_mask)
 
 
 class LiveFrames:
@@ -235,10 +286,11 @@ def _sumo_running_here() -> bool:
 class RecordedFrames:
     """Frames of a recording / V2X-Sim copy over ``indices``.
 
-    The voxelised frame (packed occupancy, about 100 kB) is cached, not its encoding: the
-    encoder's output is 512 values a cell for each of the 1 + M agents (5 MB a frame even in
-    float16), too much to hold for thousands of frames; encoding a frame when an episode starts
-    costs one backbone pass per episode, not per step.
+    With max fusion, a frame is encoded once, the first time it is played, and its encoding is
+    cached only where a period reads it (`_SparseEncoding`, about 1.5 MB a frame; the whole
+    encoder output is 512 values a cell for each of the 1 + M agents, 10 MB a frame). With
+    attention fusion, which reads every cell, the voxelised frame (packed occupancy, about
+    100 kB) is cached instead and encoded whenever an episode starts.
     """
 
     def __init__(
@@ -261,8 +313,11 @@ class RecordedFrames:
         if index not in self.cache:
             self.cache[index] = self._load(index)
         frame = self.cache[index]
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [frame.encoded])
+        if isinstance(frame.encoded, _SparseEncoding):
+            encoded, maps = frame.encoded.expand(), frame.encoded.maps
+        else:
+            with torch.no_grad():
+                encoded, maps = encode_batch(self.detector, [frame.encoded]), None
         return _PeriodFrame(
             frame.ids,
             frame.x_m,
@@ -272,6 +327,7 @@ class RecordedFrames:
             encoded,
             frame.gt_boxes,
             frame.rsu_xy_m,
+            maps,
         )
 
     def _load(self, index: int) -> _PeriodFrame:
@@ -280,13 +336,18 @@ class RecordedFrames:
         config = self.config
         frame = self.dataset[index]
         links = cav_links(self.dataset, index, config.channel.num_links, self.max_speed_mps)
+        sample = slot_sample(frame, links.mask, config.perception)
+        if self.detector.attention is None:
+            with torch.no_grad():
+                encoded = encode_batch(self.detector, [sample])
+            sample = _SparseEncoding.of(self.detector, config, encoded)
         return _PeriodFrame(
             links.ids,
             links.x_m,
             links.y_m,
             links.speed_mps,
             links.mask,
-            slot_sample(frame, links.mask, config.perception),
+            sample,
             frame.gt_boxes,
             links.rsu_xy_m,
         )
@@ -400,9 +461,10 @@ class BatchedRACooperEnv:
 
     def _start(self, env_ids: Sequence[int]) -> None:
         config = self.config
-        channels, encoded, gts = [], [], []
+        channels, encoded, gts, maps = [], [], [], []
         for env in env_ids:
             frame = self.sources[env].next()
+            maps.append(frame.maps)
             channel = self.channels[env]
             channel.begin_period(
                 frame.ids, frame.x_m, frame.y_m, frame.speed_mps, frame.rsu_xy_m, frame.mask
@@ -418,7 +480,10 @@ class BatchedRACooperEnv:
             encoded.append(frame.encoded)
             gts.append(frame.gt_boxes)
         batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*encoded, strict=True)))
-        self.periods.start(env_ids, channels, batch, gts)
+        precomputed = None
+        if all(m is not None for m in maps):
+            precomputed = PrecomputedMaps(*(torch.cat(parts) for parts in zip(*maps, strict=True)))
+        self.periods.start(env_ids, channels, batch, gts, precomputed)
         self.episode_return[list(env_ids)] = 0.0
         self.episode_length[list(env_ids)] = 0
 

@@ -23,7 +23,7 @@ import torch
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
-from racooper_sumo.perception.model import BevDetector, HeadOutput
+from racooper_sumo.perception.model import BevDetector, HeadOutput, IncrementalHeads
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.perception.quantise import quantise
 from racooper_sumo.perception.selection import (
@@ -84,6 +84,35 @@ class StepResult(NamedTuple):
     """The period is over (T steps done) and not terminated. [E], bool."""
 
 
+class PrecomputedMaps(NamedTuple):
+    """What a period's start computes from its frames' features, computed once per frame.
+
+    With these, a period reads F_0 and F_m only at the cells a CAV can send (those of positive
+    sparse confidence): fusion touches only cells received, the heads start from the reduced
+    map, and gains come from the sparse confidences, so a frame's features may be kept only at
+    those cells (zero elsewhere) and give the same period, number for number.
+    """
+
+    rsu_reduced: torch.Tensor
+    """The heads' 1x1 reduction of F_0. Shape [B, head_channels, X, Y]."""
+    cav_confidence: torch.Tensor
+    """C_m, sparse (`sparse_confidence`). Shape [B, M, X, Y]."""
+
+
+@torch.no_grad()
+def precompute_maps(
+    detector: BevDetector, config: SimConfig, encoded: EncodedBatch
+) -> PrecomputedMaps:
+    """`PrecomputedMaps` of a batch of whole encoded frames."""
+    batch, cavs = encoded.cav_mask.shape
+    cav_conf = detector.confidence(encoded.cav_features.flatten(0, 1))
+    cav_conf = cav_conf.view(batch, cavs, *cav_conf.shape[-2:])
+    return PrecomputedMaps(
+        rsu_reduced=detector.reduce(encoded.rsu_features),
+        cav_confidence=sparse_confidence(cav_conf, config.perception.sparse_confidence_threshold),
+    )
+
+
 class CollaborativePeriods:
     """E environments, each inside one period; `start` loads a period into some of them."""
 
@@ -130,6 +159,10 @@ class CollaborativePeriods:
         self.carry = np.zeros((e, self.num_links))
         """Part of a cell already sent per link, carried to the next step (carry_partial_cells)."""
         self.initial_gain = torch.zeros(e, m, *cells)
+        self.incremental = (
+            IncrementalHeads(detector, e, *cells) if detector.attention is None else None
+        )
+        """The heads kept up to date cell by cell (max fusion); None: recomputed per step."""
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
 
@@ -141,8 +174,13 @@ class CollaborativePeriods:
         channels: Sequence[PeriodChannel],
         encoded: EncodedBatch,
         gt_boxes: Sequence[np.ndarray],
+        precomputed: PrecomputedMaps | None = None,
     ) -> None:
-        """Load one period into each of ``env_ids`` (``encoded`` has one row per env id)."""
+        """Load one period into each of ``env_ids`` (``encoded`` has one row per env id).
+
+        ``precomputed``: the RSU's reduced map and the CAVs' sparse confidences of these
+        frames, computed before from the same features (`precompute_maps`); then ``encoded``
+        need hold F_0 and F_m only at the cells a CAV can send (`PrecomputedMaps`)."""
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
         for row, env in enumerate(env_ids):
             link_mask = channels[row].link_mask
@@ -156,11 +194,9 @@ class CollaborativePeriods:
         self.rsu_features[ids] = encoded.rsu_features
         self.cav_features[ids] = quantise(encoded.cav_features, self.config.features.bits_per_value)
         self.cav_mask[ids] = encoded.cav_mask
-        batch, cavs = encoded.cav_mask.shape
-        cav_conf = self.detector.confidence(encoded.cav_features.flatten(0, 1)).view(
-            batch, cavs, *self.rsu_confidence.shape[-2:]
-        )
-        cav_conf = sparse_confidence(cav_conf, self.config.perception.sparse_confidence_threshold)
+        if precomputed is None:
+            precomputed = precompute_maps(self.detector, self.config, encoded)
+        cav_conf = precomputed.cav_confidence
         sent = self.selection.sent.clone()
         sent[ids] = False
         confidence = self.selection.cav_confidence.clone()
@@ -168,10 +204,15 @@ class CollaborativePeriods:
         self.selection = SelectionState(
             cav_confidence=confidence, sent=sent, cav_mask=self.cav_mask.clone()
         )
-        reduced = self.detector.reduce(encoded.rsu_features)
+        reduced = precomputed.rsu_reduced
         self.fused_cells[ids] = encoded.rsu_features.permute(0, 2, 3, 1)
         self.reduced_cells[ids] = reduced.permute(0, 2, 3, 1)
-        head = self.detector.heads_on_reduced(reduced)
+        if self.incremental is not None:
+            head = self.incremental.reset(ids, reduced)
+            self.last_head = self.incremental.head_output()
+        else:
+            head = self.detector.heads_on_reduced(reduced)
+            self.last_head = None
         rsu_confidence = self.detector.confidence_from(head)
         self.rsu_confidence[ids] = rsu_confidence
         targets = encode_targets(
@@ -310,6 +351,31 @@ class CollaborativePeriods:
             flat_reduced[changed] = detector.reduce_cells(flat_fused[changed])
         return detector.heads_on_reduced(reduced_cells.permute(0, 3, 1, 2))
 
+    def _fuse_and_detect_incremental(self, new_cells: torch.Tensor) -> np.ndarray:
+        """One step's fusion, heads, RSU confidence and L_det, recomputing only what the
+        received cells ``new_cells`` [E, M, H, W] reach (`IncrementalHeads`). A map that
+        received nothing keeps its heads, confidence and loss. Returns L_det after it [E]."""
+        changed = scatter_max_cells(self.fused_cells, self.cav_features, new_cells)
+        loss = self.det_loss.copy()
+        if len(changed):
+            _, height, width, channels = self.fused_cells.shape
+            env = torch.div(changed, height * width, rounding_mode="floor")
+            row = torch.div(changed % (height * width), width, rounding_mode="floor")
+            col = changed % width
+            values = self.detector.reduce_cells(self.fused_cells.view(-1, channels)[changed])
+            self.reduced_cells[env, row, col] = values
+            maps = self.incremental.update(env, row, col, values)
+            head = self.incremental.head_output(maps)
+            self.rsu_confidence[maps] = self.detector.confidence_from(head)
+            targets = type(self.targets)(*(field[maps] for field in self.targets))
+            parts = detection_loss(head, targets, self.config.perception)
+            index = maps.numpy()
+            loss[index] = parts.total.numpy()
+            self.cls_loss = self.cls_loss.copy()
+            self.cls_loss[index] = parts.cls.numpy()
+        self.last_head = self.incremental.head_output()
+        return loss
+
     def _capacity(self, rates_bps: np.ndarray, axis: int) -> np.ndarray:
         """B_m(t) [cells, not floored] of per-sub-step rates (Eq. 13-14)."""
         features = self.config.features
@@ -348,20 +414,23 @@ class CollaborativePeriods:
         budget = torch.from_numpy(np.floor(capacity))
         out = selection_step(self.selection, budget, self.rsu_confidence)
         self.selection = out.next_state
-        head = self._fuse_and_detect(
-            self.rsu_features,
-            self.cav_features,
-            self.cav_mask,
-            self.fused_cells,
-            self.reduced_cells,
-            out.mask,
-            out.sent,
-        )
-        self.last_head = head
-        self.rsu_confidence = self.detector.confidence_from(head)
-        parts = detection_loss(head, self.targets, self.config.perception)
-        loss = parts.total.numpy()
-        self.cls_loss = parts.cls.numpy()
+        if self.incremental is not None:
+            loss = self._fuse_and_detect_incremental(out.mask)
+        else:
+            head = self._fuse_and_detect(
+                self.rsu_features,
+                self.cav_features,
+                self.cav_mask,
+                self.fused_cells,
+                self.reduced_cells,
+                out.mask,
+                out.sent,
+            )
+            self.last_head = head
+            self.rsu_confidence = self.detector.confidence_from(head)
+            parts = detection_loss(head, self.targets, self.config.perception)
+            loss = parts.total.numpy()
+            self.cls_loss = parts.cls.numpy()
         drop = self.det_loss - loss
         self.det_loss = loss
         rate_mbps = rates.sum(axis=-1).mean(axis=-1) / 1e6
