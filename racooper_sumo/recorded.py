@@ -39,7 +39,7 @@ from racooper_sumo.perception.datasets import (
     read_provenance,
     recording_sumo_seeds,
 )
-from racooper_sumo.perception.detector import EncodedBatch, FrameSample, encode_batch, frame_sample
+from racooper_sumo.perception.detector import EncodedBatch, FrameSample, encode_batch, voxels_sample
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.phy.channel import V2IChannel
 
@@ -197,9 +197,10 @@ def slot_sample(frame: LoadedFrame, mask: np.ndarray, perception: PerceptionConf
     """The voxelised RSU and M slots of ``mask``: M + 1 agents whatever the dataset's count,
     masked and missing slots scanning nothing."""
     present = np.concatenate([[True], np.asarray(mask, dtype=bool)])
-    empty = frame.points_rsu[0][:0]
-    points = [frame.points_rsu[k] if present[k] else empty for k in range(len(present))]
-    return frame_sample(points, present, frame.gt_boxes, perception)
+    voxels = frame.voxels(perception)
+    slots = np.zeros((len(present), *voxels.shape[1:]), dtype=np.uint8)
+    slots[present] = voxels[np.flatnonzero(present)]
+    return voxels_sample(slots, present, frame.gt_boxes)
 
 
 def encode_frame(

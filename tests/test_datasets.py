@@ -1,5 +1,6 @@
 """V2X-Sim 2.0 layout: recordings round-trip through the reader, the hand-made fixture reads right,
-and broken or occupied folders fail with one clear error."""
+compact recordings (voxels, no clouds) give the clouds' voxels bit for bit, and broken or occupied
+folders fail with one clear error."""
 
 import dataclasses
 import json
@@ -11,7 +12,9 @@ import pytest
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.mobility import CavSlots, SumoMobility
+from racooper_sumo.perception.bev import voxelize
 from racooper_sumo.perception.datasets import (
+    FORMAT_VERSION,
     RECORDING_FILE,
     DatasetError,
     RecordingWriter,
@@ -20,7 +23,13 @@ from racooper_sumo.perception.datasets import (
     record,
     write_recording,
 )
-from racooper_sumo.perception.synthetic import SceneSensors, frame_points_in_rsu_frame
+from racooper_sumo.perception.detector import load_samples
+from racooper_sumo.perception.synthetic import (
+    AgentScan,
+    SceneSensors,
+    empty_points,
+    frame_points_in_rsu_frame,
+)
 
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "v2xsim_mini"
 NET = Path(__file__).resolve().parents[1] / "sumo_scenarios/intersection/intersection.net.xml"
@@ -31,6 +40,9 @@ CONFIG = dataclasses.replace(
 )
 POINT_TOL_M = 1e-5  # float32 rounding of coordinates up to ~100 m
 HALF_EXTENT_M = CONFIG.perception.grid_half_extent_m
+PERCEPTION = CONFIG.perception
+AGENTS = CONFIG.channel.num_links + 1
+MAX_BYTES_A_FRAME = 0.3e6  # a compact recording at the default configuration
 
 
 def record_small(out_dir, seed_config=CONFIG, **kwargs):
@@ -60,11 +72,32 @@ def live_frames(config):
 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
+    """A recording with its clouds (``record --points``) and the live frames it was made of."""
     out = tmp_path_factory.mktemp("rec") / "recording"
     seen = []
-    assert record_small(out, progress=seen.append) == out
+    assert record_small(out, progress=seen.append, points=True) == out
     assert [p.frames_done for p in seen] == list(range(1, SCENES * SCENE_FRAMES + 1))
     return out, live_frames(CONFIG)
+
+
+@pytest.fixture(scope="module")
+def compact(tmp_path_factory):
+    """The same recording as ``recording`` made the default way: voxels, no clouds."""
+    return record_small(tmp_path_factory.mktemp("compact") / "recording")
+
+
+def voxelised(points_rsu, perception=PERCEPTION):
+    """Occupancy [A, Z, X, Y] of each agent's points, as the detector has always voxelised."""
+    return np.stack([voxelize(points, perception) for points in points_rsu])
+
+
+def without_format(full, target):
+    """A copy of recording ``full`` as recordings were before format 2: clouds, no voxels."""
+    shutil.copytree(full, target, ignore=shutil.ignore_patterns("voxels"))
+    provenance = json.loads((target / RECORDING_FILE).read_text())
+    del provenance["format"]
+    (target / RECORDING_FILE).write_text(json.dumps(provenance))
+    return target
 
 
 def read_table(root, name, meta="v2.0"):
@@ -181,6 +214,17 @@ def test_recording_tables_follow_the_nuscenes_schema(recording):
         break  # one chain is enough; all are built the same way
     provenance = json.loads((out / RECORDING_FILE).read_text())
     assert provenance["seed"] == CONFIG.seed and provenance["frames"] == SCENES * SCENE_FRAMES
+    assert provenance["format"]["version"] == FORMAT_VERSION == 2
+    assert provenance["format"]["points"] is True
+    assert provenance["format"]["voxels"]["grid"] == {
+        "grid_half_extent_m": 32.0,
+        "voxel_xy_m": 0.5,
+        "voxel_z_m": 0.5,
+        "z_min_m": -0.5,
+        "z_max_m": 4.5,
+        "voxels_xy": 128,
+        "voxels_z": 10,
+    }
     assert provenance["config"]["traffic"]["density_veh_per_h"] == CONFIG.traffic.density_veh_per_h
     assert provenance["config"]["timing"]["period_ms"] == CONFIG.timing.period_ms
     assert provenance["counts"]["scenes"] == SCENES
@@ -193,7 +237,7 @@ def test_recording_tables_follow_the_nuscenes_schema(recording):
 
 def test_same_seed_same_bytes(recording, tmp_path):
     out, _ = recording
-    again = record_small(tmp_path / "again")
+    again = record_small(tmp_path / "again", points=True)
     assert all_files(again) == all_files(out)
     assert not list(tmp_path.glob(".again.*")), "the staging folder is renamed, not left"
 
@@ -318,7 +362,139 @@ def test_writer_keeps_scenes_and_agents_consistent(recording, tmp_path):
         writer.add_frame("b", short)
     with pytest.raises(DatasetError, match="scene name"):
         writer.add_frame("bad/name", live[2])
-    path = write_recording(tmp_path / "pairs", [("one", live[:2]), ("two", live[2:3])])
+    path = write_recording(tmp_path / "pairs", [("one", live[:2]), ("two", live[2:3])], points=True)
     dataset = V2XSimDataset(path)
     assert [(s.name, s.num_frames) for s in dataset.scenes] == [("one", 2), ("two", 1)]
     np.testing.assert_array_equal(dataset[2].points_rsu[0], frame_points_in_rsu_frame(live[2])[0])
+
+
+def test_compact_recording_is_the_full_one_without_the_clouds(recording, compact):
+    full, _ = recording
+    small, large = all_files(compact), all_files(full)
+    clouds = {name for name in large if name.startswith("sweeps/")}
+    assert len(clouds) == len(read_table(full, "sample_data")) > 0
+    assert set(small) == set(large) - clouds
+    assert sorted(n for n in small if n.startswith("voxels/")) == [
+        "voxels/scene_0000.npy",
+        "voxels/scene_0001.npy",
+    ]
+    for name in set(small) - {RECORDING_FILE}:
+        assert small[name] == large[name], name  # the same tables (sample_data too) and voxels
+    small_format = json.loads(small[RECORDING_FILE])
+    large_format = json.loads(large[RECORDING_FILE])
+    assert small_format["format"].pop("points") is False
+    assert large_format["format"].pop("points") is True
+    assert small_format == large_format
+
+
+def test_compact_voxels_equal_the_clouds_voxelised_bit_for_bit(recording, compact, tmp_path):
+    full, live = recording
+    stored = V2XSimDataset(compact)
+    from_clouds = V2XSimDataset(without_format(full, tmp_path / "old"))
+    assert stored.voxel_grid is not None and not stored.has_points
+    assert from_clouds.voxel_grid is None and from_clouds.has_points
+    occupied = 0
+    for i in range(len(stored)):
+        got, old = stored[i], from_clouds[i]
+        voxels = got.voxels(PERCEPTION)
+        assert voxels.dtype == np.uint8 and voxels.shape == (AGENTS, 10, 128, 128)
+        np.testing.assert_array_equal(voxels, voxelised(old.points_rsu))
+        np.testing.assert_array_equal(voxels, old.voxels(PERCEPTION))
+        np.testing.assert_array_equal(got.present, live[i].present)
+        np.testing.assert_array_equal(got.gt_boxes, old.gt_boxes)
+        occupied += int(voxels.sum())
+    assert occupied > 0
+    samples = load_samples(stored, range(len(stored)), PERCEPTION)
+    want = load_samples(from_clouds, range(len(stored)), PERCEPTION)
+    for a, b in zip(samples, want, strict=True):
+        np.testing.assert_array_equal(a.voxels_packed, b.voxels_packed)
+
+
+def test_stored_voxels_are_read_without_opening_a_cloud(recording, monkeypatch):
+    full, _ = recording
+
+    def no_cloud(*args):
+        raise AssertionError("a cloud was read")
+
+    monkeypatch.setattr(V2XSimDataset, "_read_sweep", no_cloud)
+    frame = V2XSimDataset(full)[1]
+    assert frame.voxels(PERCEPTION).sum() > 0
+    with pytest.raises(AssertionError, match="a cloud was read"):
+        _ = frame.points_rsu
+
+
+def test_absent_agents_round_trip_as_empty_voxels(recording, tmp_path):
+    _, live = recording
+    scans = list(live[1].scans)
+    scans[2] = AgentScan(2, "", empty_points(), (np.nan,) * 4, False)
+    frames = [live[0], live[1]._replace(scans=tuple(scans))]
+    compact = V2XSimDataset(write_recording(tmp_path / "compact", [("s", frames)]))
+    full = V2XSimDataset(write_recording(tmp_path / "full", [("s", frames)], points=True))
+    np.testing.assert_array_equal(compact[1].present, [True, True, False, True, True])
+    voxels = compact[1].voxels(PERCEPTION)
+    assert not voxels[2].any() and voxels[[0, 1, 3, 4]].reshape(4, -1).any(axis=1).all()
+    for i in range(2):
+        np.testing.assert_array_equal(compact[i].voxels(PERCEPTION), voxelised(full[i].points_rsu))
+
+
+def test_compact_recording_is_under_0_3_mb_a_frame(compact):
+    frames = SCENES * SCENE_FRAMES
+    files = [p for p in compact.rglob("*") if p.is_file()]
+    per_frame = sum(p.stat().st_size for p in files) / frames
+    assert per_frame < MAX_BYTES_A_FRAME
+    # The voxels: 1 + M agents x 10 x 128 x 128 bits a frame, nothing more.
+    voxel_bits = AGENTS * PERCEPTION.voxels_z * PERCEPTION.voxels_xy**2
+    for path in sorted((compact / "voxels").iterdir()):
+        stored = np.load(path)
+        assert stored.dtype == np.uint8 and stored.shape == (SCENE_FRAMES, AGENTS, 20480)
+        assert stored.nbytes == SCENE_FRAMES * voxel_bits // 8
+
+
+def test_compact_recording_on_another_grid_is_refused_in_one_line(recording, compact):
+    other = dataclasses.replace(PERCEPTION, voxel_z_m=0.25)
+    with pytest.raises(DatasetError) as caught:
+        V2XSimDataset(compact)[0].voxels(other)
+    message = str(caught.value)
+    assert "\n" not in message and "scene_0000.npy" in message
+    assert "perception.voxel_z_m=0.5" in message and "perception.voxel_z_m=0.25" in message
+    assert "set perception.voxel_z_m = 0.5" in message
+    wider = dataclasses.replace(PERCEPTION, grid_half_extent_m=40.0)
+    with pytest.raises(DatasetError, match=r"perception\.grid_half_extent_m=32\.0"):
+        load_samples(V2XSimDataset(compact), [0], wider)
+    # With its clouds, a recording is voxelised again on any grid.
+    full = V2XSimDataset(recording[0])[0]
+    np.testing.assert_array_equal(full.voxels(other), voxelised(full.points_rsu, other))
+
+
+def test_compact_recording_has_no_points_and_says_how_to_get_them(compact):
+    assert not (compact / "sweeps").exists()
+    frame = V2XSimDataset(compact)[0]
+    for read in (lambda: frame.points_rsu, lambda: frame.frame):
+        with pytest.raises(DatasetError) as caught:
+            read()
+        message = str(caught.value)
+        assert "\n" not in message and str(compact) in message
+        assert "record --points" in message
+
+
+def test_missing_voxel_file_names_it(compact, tmp_path):
+    root = tmp_path / "copy"
+    shutil.copytree(compact, root)
+    (root / "voxels" / "scene_0001.npy").unlink()
+    dataset = V2XSimDataset(root)
+    dataset[0].voxels(PERCEPTION)
+    with pytest.raises(DatasetError, match=r"voxels/scene_0001\.npy: missing"):
+        dataset[SCENE_FRAMES]
+    np.save(root / "voxels" / "scene_0001.npy", np.zeros((SCENE_FRAMES, AGENTS, 7), np.uint8))
+    with pytest.raises(DatasetError, match=r"scene_0001\.npy: uint8 \[3, 5, 7\]; expected"):
+        V2XSimDataset(root)[SCENE_FRAMES]
+
+
+def test_newer_format_is_refused(compact, tmp_path):
+    root = tmp_path / "copy"
+    shutil.copytree(compact, root)
+    provenance = json.loads((root / RECORDING_FILE).read_text())
+    provenance["format"]["version"] = FORMAT_VERSION + 1
+    (root / RECORDING_FILE).write_text(json.dumps(provenance))
+    with pytest.raises(DatasetError, match=r"format version 3; .* reads versions up to 2"):
+        V2XSimDataset(root)

@@ -7,9 +7,51 @@ half extent, s the cell size), likewise for y.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from racooper_sumo.config import PerceptionConfig
+
+
+class VoxelGrid(NamedTuple):
+    """The `PerceptionConfig` fields that decide `voxelize`'s output, and its shape [Z, X, Y].
+
+    Two configurations with equal grids voxelise any points to the same bits, so a recording's
+    stored occupancy (datasets.py) is valid exactly for the configurations of its grid.
+    """
+
+    grid_half_extent_m: float
+    voxel_xy_m: float
+    voxel_z_m: float
+    z_min_m: float
+    z_max_m: float
+    voxels_xy: int
+    voxels_z: int
+
+    @classmethod
+    def of(cls, perception: PerceptionConfig) -> VoxelGrid:
+        return cls(
+            grid_half_extent_m=float(perception.grid_half_extent_m),
+            voxel_xy_m=float(perception.voxel_xy_m),
+            voxel_z_m=float(perception.voxel_z_m),
+            z_min_m=float(perception.z_min_m),
+            z_max_m=float(perception.z_max_m),
+            voxels_xy=int(perception.voxels_xy),
+            voxels_z=int(perception.voxels_z),
+        )
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """[Z, X, Y] of one agent's occupancy."""
+        return (self.voxels_z, self.voxels_xy, self.voxels_xy)
+
+    def first_difference(self, other: VoxelGrid) -> str | None:
+        """Name of the first field where ``other`` differs, or None where the grids are equal."""
+        for name in self._fields:
+            if getattr(self, name) != getattr(other, name):
+                return name
+        return None
 
 
 def voxelize(points_rsu: np.ndarray, perception: PerceptionConfig) -> np.ndarray:

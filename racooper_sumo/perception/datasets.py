@@ -6,9 +6,26 @@ One layout serves both a V2X-Sim copy and a recording of the synthetic perceptio
     <root>/v2.0/*.json                  nuScenes-schema tables (v1.0-mini, v2.0-mini also read)
     <root>/sweeps/LIDAR_TOP_id_k/<scene>_<frame:06d>.pcd.bin
                                         float32 rows x, y, z, intensity, ring (sensor frame);
-                                        k = 0 the RSU, 1..M the CAV slots
+                                        k = 0 the RSU, 1..M the CAV slots (a V2X-Sim copy, a
+                                        recording made with ``record --points`` or before
+                                        format 2)
+    <root>/voxels/<scene>.npy           a recording's occupancy (format 2): uint8
+                                        [frames, 1 + M, ceil(Z*X*Y/8)], np.packbits of each
+                                        agent's `voxelize` [Z, X, Y] of its points in the RSU
+                                        frame, absent agents all 0
     <root>/racooper_recording.json      provenance of a recording (seed, SUMO seed, net,
-                                        configuration, counts)
+                                        configuration, format, counts)
+
+Format (``format`` of the provenance): version 2 stores every scene's voxels, on the grid
+``format.voxels.grid`` (`bev.VoxelGrid`: half extent, voxel sizes, z range, counts) of the
+recording's perception configuration, and the clouds only where ``format.points`` (``record
+--points``): about 0.14 MB a frame at the defaults (102,400 bytes of voxels for 5 agents of
+10 x 128 x 128, the rest tables) against 2.8 MB with the clouds. A recording without
+``format`` (version 1) has clouds only. The sample_data records are the same either way (their
+``filename`` names the cloud, absent without ``--points``). Readers take a frame's voxels from
+the voxel file when its grid is the configuration's (`LoadedFrame.voxels`, no cloud read), else
+voxelise the clouds; a voxel-only recording read with another grid, or asked for points, is
+refused with one line naming the field or ``record --points``.
 
 Poses: a sensor's world pose is ``ego_pose`` x ``calibrated_sensor`` (rotation quaternions w, x,
 y, z). A recording writes each CAV's ego pose at the vehicle's centre on the ground, turned by its
@@ -33,6 +50,7 @@ two recordings' tables.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -49,8 +67,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 import racooper_sumo
-from racooper_sumo.config import SimConfig
+from racooper_sumo.config import PerceptionConfig, SimConfig
 from racooper_sumo.mobility import CavSlots, SumoMobility
+from racooper_sumo.perception.bev import VoxelGrid, voxelize
 from racooper_sumo.perception.synthetic import (
     POINT_COLUMNS,
     RSU_AGENT_ID,
@@ -88,7 +107,17 @@ CHANNEL_PREFIX = "LIDAR_TOP_id_"
 """Sensor channel of agent k's LiDAR is ``LIDAR_TOP_id_k`` (V2X-Sim)."""
 
 SWEEPS_DIR = "sweeps"
+VOXELS_DIR = "voxels"
 RECORDING_FILE = "racooper_recording.json"
+
+FORMAT_VERSION = 2
+"""``format.version`` of a recording's provenance: 1 (no ``format`` entry) clouds only, 2 packed
+voxels of every scene and, with ``format.points``, the clouds too."""
+
+VOXELS_LAYOUT = (
+    "uint8 [frames, agents, ceil(Z*X*Y/8)]: np.packbits of each agent's occupancy [Z, X, Y] "
+    "(perception.bev.voxelize of its points in the RSU frame; absent agents all 0)"
+)
 VEHICLE_CATEGORY_PREFIX = "vehicle."
 """Annotations whose category starts with this are ground truth; pedestrians etc. are not."""
 
@@ -155,6 +184,47 @@ def _rot_z(yaw_rad: float) -> NDArray[np.float64]:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def sensor_world_pose(
+    ego: Mapping[str, Any], calibrated: Mapping[str, Any]
+) -> tuple[NDArray[np.float64], tuple[float, float, float, float]]:
+    """World rotation [3, 3] of a sensor and its pose (x, y, z, yaw) [m, rad]: ``ego_pose`` x
+    ``calibrated_sensor``. Raises KeyError, TypeError or ValueError on a malformed record."""
+    ego_rotation = quaternion_to_matrix(ego["rotation"])
+    sensor_rotation = quaternion_to_matrix(calibrated["rotation"])
+    ego_translation = np.array(_floats(ego["translation"]))
+    sensor_translation = np.array(_floats(calibrated["translation"]))
+    rotation = ego_rotation @ sensor_rotation
+    translation = ego_rotation @ sensor_translation + ego_translation
+    x_m, y_m, z_m = (float(v) for v in translation)
+    return rotation, (x_m, y_m, z_m, yaw_of_matrix(rotation))
+
+
+def levelled_points(
+    points_sensor: NDArray[np.float32], rotation: NDArray[np.float64], yaw_rad: float
+) -> NDArray[np.float32]:
+    """Points [P, 5] of a sensor of world ``rotation`` in its levelled frame (turned by
+    ``yaw_rad`` only): as read where the sensor is level, rotated where it rolls or pitches."""
+    tilt = _rot_z(-yaw_rad) @ rotation
+    if np.max(np.abs(tilt - np.eye(3))) <= _LEVEL_TOL:
+        return points_sensor
+    points = points_sensor.copy()
+    points[:, :3] = (points[:, :3].astype(np.float64) @ tilt.T).astype(np.float32)
+    return points
+
+
+def _write_npy_atomic(path: Path, array: np.ndarray) -> None:
+    """`np.save` ``array`` to ``path`` through a temporary file in the same folder, then rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.save(handle, array, allow_pickle=False)
+        os.replace(tmp_name, path)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+
+
 def _write_text_atomic(path: Path, chunks: Iterable[str]) -> None:
     """Write ``chunks`` to ``path`` through a temporary file in the same folder, then rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -193,12 +263,15 @@ class _FrameGroundTruth(NamedTuple):
 class RecordingWriter:
     """Stream frames into a V2X-Sim layout under ``out_dir`` (which must be empty or absent).
 
-    ``add_frame(scene, frame)`` writes the frame's ``.pcd.bin`` files at once and keeps only its
-    table rows (poses, boxes as arrays); ``close()`` writes the JSON tables, each through a
-    temporary file and a rename, and ``racooper_recording.json`` with ``provenance`` and the
-    counts. The frames of a scene must come together, in order. Padded CAV slots get no
-    ``sample_data`` and no file. Usable as a context manager: an exception leaves the tables
-    unwritten.
+    ``add_frame(scene, frame)`` voxelises the frame on the grid of ``perception`` (the
+    occupancy the reader would get from the clouds, bit for bit: the points and poses are taken
+    as they read back), writes its ``.pcd.bin`` files at once where ``points``, and keeps only its
+    table rows (poses, boxes as arrays) and packed voxels; a scene's voxels are written to
+    ``voxels/<scene>.npy`` when the next scene starts or at ``close()``, which writes the JSON
+    tables and ``racooper_recording.json`` with ``provenance``, the format and the counts; every
+    file but the clouds through a temporary file and a rename. The frames of a scene must come
+    together, in order. Padded CAV slots get no ``sample_data`` and no file. Usable as a context
+    manager: an exception leaves the tables unwritten.
     """
 
     def __init__(
@@ -206,6 +279,8 @@ class RecordingWriter:
         out_dir: str | Path,
         provenance: Mapping[str, Any] | None = None,
         location: str = "",
+        perception: PerceptionConfig | None = None,
+        points: bool = False,
     ) -> None:
         self.out_dir = Path(out_dir)
         if self.out_dir.exists() and (not self.out_dir.is_dir() or any(self.out_dir.iterdir())):
@@ -216,6 +291,9 @@ class RecordingWriter:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.provenance = dict(provenance or {})
         self.location = location
+        self.perception = perception or PerceptionConfig()
+        self.points = bool(points)
+        self._scene_voxels: list[NDArray[np.uint8]] = []  # [A, bytes] per frame of the scene
         self.log_token = make_token("log", location)
         self.num_agents: int | None = None
         self._closed = False
@@ -289,15 +367,26 @@ class RecordingWriter:
         sample_index = len(self._samples)
         self._samples.append(sample)
 
-        for scan in frame.scans:
-            if scan.present:
-                self._add_scan(scene, frame_index, sample_token, timestamp_us, scan)
+        read_back = tuple(
+            self._add_scan(scene, frame_index, sample_token, timestamp_us, scan)
+            if scan.present
+            else scan
+            for scan in frame.scans
+        )
+        grids = np.stack(
+            [
+                voxelize(points, self.perception)
+                for points in frame_points_in_rsu_frame(frame._replace(scans=read_back))
+            ]
+        )
+        self._scene_voxels.append(np.packbits(grids.reshape(num_agents, -1), axis=-1))
         self._add_ground_truth(scene, sample_index, frame)
 
     def close(self) -> Path:
         """Write the tables and the provenance file; returns ``out_dir``."""
         if self._closed:
             return self.out_dir
+        self._write_scene_voxels()
         meta = self.out_dir / WRITTEN_METADATA_DIR
         tables: dict[str, Iterable[Mapping[str, Any]]] = {
             "scene": self._scenes,
@@ -346,6 +435,15 @@ class RecordingWriter:
             _write_text_atomic(meta / f"{name}.json", _json_array(tables[name]))
         provenance = {
             **self.provenance,
+            "format": {
+                "version": FORMAT_VERSION,
+                "points": self.points,
+                "voxels": {
+                    "files": f"{VOXELS_DIR}/<scene>.npy",
+                    "layout": VOXELS_LAYOUT,
+                    "grid": VoxelGrid.of(self.perception)._asdict(),
+                },
+            },
             "counts": {
                 "scenes": len(self._scenes),
                 "frames": len(self._samples),
@@ -367,7 +465,15 @@ class RecordingWriter:
         if exc_type is None:
             self.close()
 
+    def _write_scene_voxels(self) -> None:
+        """Write the current scene's packed voxels [frames, agents, bytes], if it has frames."""
+        if self._scene_voxels:
+            path = self.out_dir / VOXELS_DIR / f"{self._scenes[-1]['name']}.npy"
+            _write_npy_atomic(path, np.stack(self._scene_voxels))
+            self._scene_voxels = []
+
     def _start_scene(self, scene: str) -> None:
+        self._write_scene_voxels()
         self._scene_names.add(scene)
         self._last_sample_data = {}
         self._scenes.append(
@@ -382,7 +488,7 @@ class RecordingWriter:
             }
         )
 
-    def _calibrated_token(self, agent_id: int, mount_z_m: float) -> str:
+    def _calibrated_record(self, agent_id: int, mount_z_m: float) -> dict[str, Any]:
         key = (agent_id, mount_z_m)
         record = self._calibrated.get(key)
         if record is None:
@@ -395,11 +501,13 @@ class RecordingWriter:
                 "camera_intrinsic": [],
             }
             self._calibrated[key] = record
-        return record["token"]
+        return record
 
     def _add_scan(
         self, scene: str, frame_index: int, sample_token: str, timestamp_us: int, scan: AgentScan
-    ) -> None:
+    ) -> AgentScan:
+        """Add a present scan's table rows (and its cloud where ``points``); returns the scan as
+        a reader gets it back (float32 points, pose through the written records)."""
         channel = channel_name(scan.agent_id)
         x_m, y_m, z_m, yaw_rad = (float(v) for v in scan.sensor_pose)
         if not all(math.isfinite(v) for v in (x_m, y_m, z_m, yaw_rad)):
@@ -413,27 +521,29 @@ class RecordingWriter:
                 f"scene {scene!r} frame {frame_index}: agent {scan.agent_id} points have shape "
                 f"{points.shape}; expected [P, {POINT_COLUMNS}] (x, y, z, intensity, ring)"
             )
+        points = np.ascontiguousarray(points, dtype="<f4")
         filename = f"{SWEEPS_DIR}/{channel}/{scene}_{frame_index:06d}.pcd.bin"
-        path = self.out_dir / filename
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.ascontiguousarray(points, dtype="<f4").tofile(path)
+        if self.points:
+            path = self.out_dir / filename
+            path.parent.mkdir(parents=True, exist_ok=True)
+            points.tofile(path)
 
         ego_token = make_token("ego_pose", scene, frame_index, channel)
-        self._ego_poses.append(
-            {
-                "token": ego_token,
-                "timestamp": timestamp_us,
-                "translation": [x_m, y_m, 0.0],
-                "rotation": yaw_to_quaternion(yaw_rad),
-            }
-        )
+        ego = {
+            "token": ego_token,
+            "timestamp": timestamp_us,
+            "translation": [x_m, y_m, 0.0],
+            "rotation": yaw_to_quaternion(yaw_rad),
+        }
+        self._ego_poses.append(ego)
+        calibrated = self._calibrated_record(scan.agent_id, z_m)
         token = make_token("sample_data", scene, frame_index, channel)
         previous = self._last_sample_data.get(scan.agent_id)
         record = {
             "token": token,
             "sample_token": sample_token,
             "ego_pose_token": ego_token,
-            "calibrated_sensor_token": self._calibrated_token(scan.agent_id, z_m),
+            "calibrated_sensor_token": calibrated["token"],
             "timestamp": timestamp_us,
             "fileformat": "pcd",
             "is_key_frame": True,
@@ -447,6 +557,10 @@ class RecordingWriter:
             previous["next"] = token
         self._last_sample_data[scan.agent_id] = record
         self._sample_data.append(record)
+        rotation, pose = sensor_world_pose(ego, calibrated)
+        return scan._replace(
+            points_sensor=levelled_points(points, rotation, pose[3]), sensor_pose=pose
+        )
 
     def _add_ground_truth(self, scene: str, sample_index: int, frame: Frame) -> None:
         boxes = np.asarray(frame.gt_boxes_world, dtype=np.float64).reshape(-1, 7)
@@ -537,10 +651,13 @@ def write_recording(
     out_dir: str | Path,
     frames_by_scene: Iterable[tuple[str, Iterable[Frame]]],
     provenance: Mapping[str, Any] | None = None,
+    perception: PerceptionConfig | None = None,
+    points: bool = False,
 ) -> Path:
     """Write scenes of frames (``(scene_name, frames)`` pairs) as one recording; see
-    `RecordingWriter` to stream frames as they are made."""
-    with RecordingWriter(out_dir, provenance) as writer:
+    `RecordingWriter` (voxels on the grid of ``perception``, clouds where ``points``) to stream
+    frames as they are made."""
+    with RecordingWriter(out_dir, provenance, perception=perception, points=points) as writer:
         for scene, frames in frames_by_scene:
             for frame in frames:
                 writer.add_frame(scene, frame)
@@ -555,27 +672,75 @@ class SceneInfo(NamedTuple):
     num_frames: int
 
 
-class LoadedFrame(NamedTuple):
+class RecordedVoxels(NamedTuple):
+    """One frame's occupancy as a recording stores it, and what it was made with."""
+
+    grid: VoxelGrid
+    packed: NDArray[np.uint8]
+    """[A, ceil(Z*X*Y/8)]: np.packbits of each agent's occupancy [Z, X, Y] (`VOXELS_LAYOUT`)."""
+    path: Path
+    """The scene's voxel file, named in errors."""
+    has_points: bool
+    """The recording also holds the clouds (``record --points``)."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class LoadedFrame:
     """One frame of a dataset, in the RSU frame (see synthetic.py).
 
-    ``frame``: the world-frame `Frame` it was read into (scans in sensor frames, poses, boxes).
-    ``points_rsu``: per agent float32 [P, 5] in the RSU frame (`frame_points_in_rsu_frame`).
     ``present``: bool [M + 1]. ``sensor_poses``: [M + 1, 4] (x, y, z, yaw) in the world, NaN
     where absent. ``gt_boxes``: [N, 5] (x, y, length, width, yaw) of the vehicle boxes whose
     centre is on the grid, in the RSU frame (`gt_rsu_bev`), with their ``gt_ids`` (SUMO id, or
     the instance token of a V2X-Sim copy), ``gt_types`` (category) and ``gt_num_lidar_pts``.
+    ``recorded_voxels``: the occupancy a recording stores (None for a V2X-Sim copy, a recording
+    made before voxels were stored, or a live frame). `voxels` is what the detector takes.
+
+    ``frame`` (the world-frame `Frame`: scans in sensor frames, poses, boxes) and ``points_rsu``
+    (per agent float32 [P, 5] in the RSU frame, `frame_points_in_rsu_frame`) are read on first
+    use (a recording with voxels opens no cloud until then); a recording without clouds raises
+    a `DatasetError` naming itself and ``record --points``.
     """
 
     scene: str
     frame_index: int
-    frame: Frame
-    points_rsu: list[NDArray[np.float32]]
     present: NDArray[np.bool_]
     sensor_poses: NDArray[np.float64]
     gt_boxes: NDArray[np.float64]
     gt_ids: NDArray[np.str_]
     gt_types: NDArray[np.str_]
     gt_num_lidar_pts: NDArray[np.int64]
+    recorded_voxels: RecordedVoxels | None
+    _read_frame: Callable[[], Frame] = dataclasses.field(repr=False)
+
+    @functools.cached_property
+    def frame(self) -> Frame:
+        return self._read_frame()
+
+    @functools.cached_property
+    def points_rsu(self) -> list[NDArray[np.float32]]:
+        return frame_points_in_rsu_frame(self.frame)
+
+    def voxels(self, perception: PerceptionConfig) -> NDArray[np.uint8]:
+        """Each agent's occupancy on the grid of ``perception``: uint8 [A, Z, X, Y] of 0/1
+        (absent agents all 0), `voxelize` of `points_rsu`. Taken from ``recorded_voxels``
+        without reading a cloud where they were made on this grid; on another grid the clouds
+        are voxelised, and a recording without clouds is refused, naming the differing field."""
+        recorded = self.recorded_voxels
+        grid = VoxelGrid.of(perception)
+        if recorded is not None:
+            field = recorded.grid.first_difference(grid)
+            if field is None:
+                count = math.prod(grid.shape)
+                return np.unpackbits(recorded.packed, axis=-1, count=count).reshape(-1, *grid.shape)
+            if not recorded.has_points:
+                recorded_value, wanted = getattr(recorded.grid, field), getattr(grid, field)
+                raise DatasetError(
+                    f"{recorded.path}: voxels made with perception.{field}={recorded_value}, this "
+                    f"configuration has perception.{field}={wanted}, and the recording has no "
+                    f"clouds to voxelise again; set perception.{field} = {recorded_value} "
+                    "(--config), or record again with this configuration"
+                )
+        return np.stack([voxelize(points, perception) for points in self.points_rsu])
 
 
 class FrameInfo(NamedTuple):
@@ -596,20 +761,29 @@ class FrameInfo(NamedTuple):
     vehicle_xy_m: NDArray[np.float64]
 
 
-def loaded_frame(scene: str, frame_index: int, frame: Frame, half_extent_m: float) -> LoadedFrame:
-    """The RSU-frame view of ``frame`` (live or read from disk: the same transforms)."""
+def loaded_frame(
+    scene: str,
+    frame_index: int,
+    frame: Frame,
+    half_extent_m: float,
+    recorded_voxels: RecordedVoxels | None = None,
+    read_frame: Callable[[], Frame] | None = None,
+) -> LoadedFrame:
+    """The RSU-frame view of ``frame`` (live or read from disk: the same transforms). Its
+    poses and boxes make the view; ``read_frame`` gives the frame with its clouds where
+    ``frame``'s scans hold no points (a dataset read lazily)."""
     truth = gt_rsu_bev(frame, half_extent_m)
     return LoadedFrame(
         scene=scene,
         frame_index=frame_index,
-        frame=frame,
-        points_rsu=frame_points_in_rsu_frame(frame),
         present=frame.present,
         sensor_poses=frame.sensor_poses,
         gt_boxes=truth.boxes,
         gt_ids=truth.ids,
         gt_types=truth.types,
         gt_num_lidar_pts=truth.num_lidar_pts,
+        recorded_voxels=recorded_voxels,
+        _read_frame=read_frame or (lambda: frame),
     )
 
 
@@ -624,6 +798,10 @@ class V2XSimDataset:
     their centre is inside ``grid_half_extent_m`` of the RSU frame. A sensor rotated out of the
     horizontal (roll, pitch) has its points levelled on reading, so each scan's pose is
     (x, y, z, yaw) as for a synthetic frame.
+
+    A recording of format 2 (``voxel_grid`` set) gives each frame its stored voxels and reads
+    its clouds only when asked (``has_points``: it has them); without a format (a V2X-Sim copy,
+    an older recording) a frame's clouds are read with it, and voxelised by `LoadedFrame.voxels`.
     """
 
     def __init__(self, root: str | Path, grid_half_extent_m: float = 32.0) -> None:
@@ -641,6 +819,10 @@ class V2XSimDataset:
                 f"{', '.join(str(p) for p in candidates)}"
             )
         self.metadata_dir = found[0]
+        self.format_version, self.has_points, self.voxel_grid = _recording_format(
+            read_provenance(self.root), self.root / RECORDING_FILE
+        )
+        self._voxel_files: dict[int, NDArray[np.uint8]] = {}
         tables = {name: self._load_table(name) for name in READ_TABLES}
 
         self._channel_agent: dict[str, int] = {}
@@ -764,14 +946,14 @@ class V2XSimDataset:
                 f"scene {scene!r} sample {sample_token}: no {channel_name(RSU_AGENT_ID)} "
                 "sample_data (the RSU scan, which defines the RSU frame)"
             )
-        scans = []
+        scans, rotations = [], {}
         for agent in range(self.num_agents):
             record = sweeps.get(agent)
             if record is None:
                 scans.append(AgentScan(agent, "", empty_points(), (math.nan,) * 4, False))
                 continue
-            points, pose = self._read_sweep(record)
-            scans.append(AgentScan(agent, "", points, pose, True))
+            rotations[agent], pose = self._sweep_pose(record)
+            scans.append(AgentScan(agent, "", empty_points(), pose, True))
 
         annotations = self._annotations.get(sample_token, [])
         boxes = np.zeros((len(annotations), 7), dtype=np.float64)
@@ -793,7 +975,7 @@ class V2XSimDataset:
             types.append(category)
             num_points[row] = int(record.get("num_lidar_pts", 0))
         rsu_x_m, rsu_y_m = scans[RSU_AGENT_ID].sensor_pose[:2]
-        frame = Frame(
+        poses_only = Frame(
             time_s=float(sample.get("timestamp", 0)) / 1e6,
             scans=tuple(scans),
             gt_boxes_world=boxes,
@@ -802,12 +984,68 @@ class V2XSimDataset:
             rsu_xy_m=(rsu_x_m, rsu_y_m),
             gt_num_lidar_pts=num_points,
         )
-        return loaded_frame(scene, frame_index, frame, self.grid_half_extent_m)
+
+        def read_clouds() -> Frame:
+            if not self.has_points:
+                raise DatasetError(
+                    f"recording {self.root}: has no LiDAR points (recorded without --points, "
+                    "voxels only); record it again with `racooper-sumo record --points` to read "
+                    "its clouds"
+                )
+            read = [
+                scan._replace(
+                    points_sensor=self._read_sweep(
+                        sweeps[scan.agent_id], rotations[scan.agent_id], scan.sensor_pose[3]
+                    )
+                )
+                if scan.present
+                else scan
+                for scan in scans
+            ]
+            return poses_only._replace(scans=tuple(read))
+
+        if self.voxel_grid is None:
+            frame = read_clouds()
+            return loaded_frame(scene, frame_index, frame, self.grid_half_extent_m)
+        path, packed = self._scene_voxels(scene_index, self.voxel_grid)
+        recorded = RecordedVoxels(
+            self.voxel_grid, np.array(packed[frame_index]), path, self.has_points
+        )
+        return loaded_frame(
+            scene, frame_index, poses_only, self.grid_half_extent_m, recorded, read_clouds
+        )
+
+    def _scene_voxels(self, scene_index: int, grid: VoxelGrid) -> tuple[Path, NDArray[np.uint8]]:
+        """The voxel file of a scene and its packed voxels [frames, agents, bytes] (mapped)."""
+        name = self.scenes[scene_index].name
+        path = self.root / VOXELS_DIR / f"{name}.npy"
+        if scene_index not in self._voxel_files:
+            if not path.is_file():
+                raise DatasetError(
+                    f"voxel file {path}: missing (scene {name!r}); the recording copy is incomplete"
+                )
+            try:
+                packed = np.load(path, mmap_mode="r", allow_pickle=False)
+            except (OSError, ValueError) as exc:
+                raise DatasetError(f"voxel file {path}: not a readable .npy ({exc})") from None
+            expected = (
+                self.scenes[scene_index].num_frames,
+                self.num_agents,
+                -(-math.prod(grid.shape) // 8),
+            )
+            if packed.dtype != np.uint8 or packed.shape != expected:
+                raise DatasetError(
+                    f"voxel file {path}: {packed.dtype} {list(packed.shape)}; expected uint8 "
+                    f"{list(expected)} ([frames, agents, ceil(Z*X*Y/8)] of the scene and the "
+                    f"grid in {RECORDING_FILE}); the file does not belong to this recording"
+                )
+            self._voxel_files[scene_index] = packed
+        return path, self._voxel_files[scene_index]
 
     def _read_sweep(
-        self, record: Mapping[str, Any]
-    ) -> tuple[NDArray[np.float32], tuple[float, float, float, float]]:
-        """A sweep's points in its levelled sensor frame, and that frame's world pose."""
+        self, record: Mapping[str, Any], rotation: NDArray[np.float64], yaw_rad: float
+    ) -> NDArray[np.float32]:
+        """A sweep's points in its levelled sensor frame (its world ``rotation``, ``yaw_rad``)."""
         path = self.root / self._field(record, "filename", "sample_data")
         if not path.is_file():
             raise DatasetError(
@@ -825,14 +1063,7 @@ class V2XSimDataset:
                 f"sweep file {path}: {raw.size} float32 values, not a multiple of "
                 f"{POINT_COLUMNS} (x, y, z, intensity, ring)"
             )
-        points = raw.reshape(-1, POINT_COLUMNS)
-        rotation, pose = self._sweep_pose(record)
-        yaw_rad = pose[3]
-        tilt = _rot_z(-yaw_rad) @ rotation
-        if np.max(np.abs(tilt - np.eye(3))) > _LEVEL_TOL:
-            points = points.copy()
-            points[:, :3] = (points[:, :3].astype(np.float64) @ tilt.T).astype(np.float32)
-        return points, pose
+        return levelled_points(raw.reshape(-1, POINT_COLUMNS), rotation, yaw_rad)
 
     def _sweep_pose(
         self, record: Mapping[str, Any]
@@ -842,20 +1073,13 @@ class V2XSimDataset:
         ego = self._get("ego_pose", self._ego_poses, ego_token)
         calibrated = self._calibrated[record["calibrated_sensor_token"]]  # checked at load
         try:
-            ego_rotation = quaternion_to_matrix(ego["rotation"])
-            sensor_rotation = quaternion_to_matrix(calibrated["rotation"])
-            ego_translation = np.array(_floats(ego["translation"]))
-            sensor_translation = np.array(_floats(calibrated["translation"]))
+            return sensor_world_pose(ego, calibrated)
         except (KeyError, TypeError, ValueError) as exc:
             raise DatasetError(
                 f"ego_pose {ego_token} / calibrated_sensor "
                 f"{record['calibrated_sensor_token']}: needs translation [x, y, z] and rotation "
                 f"[w, x, y, z] ({exc})"
             ) from None
-        rotation = ego_rotation @ sensor_rotation
-        translation = ego_rotation @ sensor_translation + ego_translation
-        x_m, y_m, z_m = (float(v) for v in translation)
-        return rotation, (x_m, y_m, z_m, yaw_of_matrix(rotation))
 
     def _index_sweeps(self, sample_data: list[dict[str, Any]]) -> dict[str, dict[int, dict]]:
         """sample token -> agent id -> its key-frame LiDAR sample_data (others skipped)."""
@@ -968,6 +1192,35 @@ def read_provenance(root: str | Path) -> dict[str, Any] | None:
     return provenance
 
 
+def _recording_format(
+    provenance: Mapping[str, Any] | None, path: Path
+) -> tuple[int, bool, VoxelGrid | None]:
+    """(format version, has clouds, voxel grid or None) of a recording's provenance at
+    ``path``; a folder without provenance (V2X-Sim) or without ``format`` is version 1."""
+    entry = (provenance or {}).get("format")
+    if entry is None:
+        return 1, True, None
+    version = entry.get("version") if isinstance(entry, dict) else None
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise DatasetError(f"recording provenance {path}: format.version must be a whole number")
+    if version > FORMAT_VERSION:
+        raise DatasetError(
+            f"recording provenance {path}: format version {version}; this racooper-sumo "
+            f"({racooper_sumo.__version__}) reads versions up to {FORMAT_VERSION}: update it"
+        )
+    if version == 1:
+        return 1, True, None
+    try:
+        grid = VoxelGrid(**entry["voxels"]["grid"])
+        has_points = entry["points"]
+    except (KeyError, TypeError) as exc:
+        raise DatasetError(
+            f"recording provenance {path}: format.points and format.voxels.grid "
+            f"({', '.join(VoxelGrid._fields)}) are needed ({exc})"
+        ) from None
+    return version, bool(has_points), grid
+
+
 class RecordingProgress(NamedTuple):
     """Reported after every recorded frame."""
 
@@ -1008,8 +1261,11 @@ def record(
     scene_frames: int = 100,
     progress: Callable[[RecordingProgress], None] | None = None,
     buildings_path: str | Path | None = None,
+    points: bool = False,
 ) -> Path:
-    """Record ``frames`` periods of SUMO, perceived by the synthetic LiDARs, as a V2X-Sim layout.
+    """Record ``frames`` periods of SUMO, perceived by the synthetic LiDARs, as a V2X-Sim layout:
+    the tables and each scene's packed voxels on the grid of ``config.perception``, and, where
+    ``points``, the ``.pcd.bin`` clouds (a full V2X-Sim-compatible copy; see the module).
 
     Scenes are ``scene_frames`` consecutive periods (the last may be shorter), each from its own
     SUMO run with its own seed, taken after the warm-up (steady traffic,
@@ -1073,7 +1329,9 @@ def record(
         tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=out_dir.parent)
     )
     try:
-        writer = RecordingWriter(staging, provenance, location=net_path.stem)
+        writer = RecordingWriter(
+            staging, provenance, location=net_path.stem, perception=config.perception, points=points
+        )
         done = 0
         for scene_index, scene_seq in enumerate(scene_seqs):
             scene = scene_name(scene_index)

@@ -58,8 +58,13 @@ def frame_sample(
 ) -> FrameSample:
     """Voxelise every agent's points (already in the RSU frame) into one packed sample."""
     grids = np.stack([voxelize(points, perception) for points in points_rsu])
+    return voxels_sample(grids, present, gt_boxes)
+
+
+def voxels_sample(voxels: np.ndarray, present: np.ndarray, gt_boxes: np.ndarray) -> FrameSample:
+    """One packed sample of every agent's occupancy, uint8 [A, Z, X, Y] of 0/1 (`voxelize`)."""
     return FrameSample(
-        voxels_packed=np.packbits(grids.reshape(-1)),
+        voxels_packed=np.packbits(np.asarray(voxels, dtype=np.uint8).reshape(-1)),
         present=np.asarray(present, dtype=bool),
         gt_boxes=np.asarray(gt_boxes, dtype=np.float64).reshape(-1, 5),
     )
@@ -414,9 +419,10 @@ def split_by_scene(dataset, val_frames: int = 15, test_frames: int = 300) -> Spl
 def load_samples(
     dataset, indices: Sequence[int], perception: PerceptionConfig
 ) -> list[FrameSample]:
-    """Frame samples of ``indices`` (voxelised once; packed, about 100 kB a frame)."""
+    """Frame samples of ``indices`` (packed, about 100 kB a frame): a recording's stored voxels,
+    or the clouds voxelised once (`LoadedFrame.voxels`)."""
     samples = []
     for index in indices:
         frame = dataset[index]
-        samples.append(frame_sample(frame.points_rsu, frame.present, frame.gt_boxes, perception))
+        samples.append(voxels_sample(frame.voxels(perception), frame.present, frame.gt_boxes))
     return samples
