@@ -506,6 +506,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
             args.out,
             scene_frames=args.scene_frames,
             progress=progress,
+            points=args.points,
         )
     print(f"wrote {args.frames} frames to {out}")
     return 0
@@ -936,6 +937,12 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--out", type=Path, required=True, help="new (or empty) output folder")
     record.add_argument(
         "--scene-frames", type=_positive_int, default=100, help="frames per scene (default 100)"
+    )
+    record.add_argument(
+        "--points",
+        action="store_true",
+        help="also write every LiDAR cloud (sweeps/*.pcd.bin, a full V2X-Sim copy, about 20x "
+        "the size); by default only the tables and each scene's packed voxels",
     )
     record.set_defaults(func=_cmd_record)
 

@@ -1,12 +1,17 @@
 """The command line end to end on the bundled net, in a subprocess as a user runs it."""
 
+import json
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from racooper_sumo.cli import BUNDLED_NET
+from racooper_sumo.config import PerceptionConfig
+from racooper_sumo.perception.bev import voxelize
+from racooper_sumo.perception.datasets import RECORDING_FILE, V2XSimDataset
 
 
 def _cli(*args, cwd=None):
@@ -126,6 +131,46 @@ def test_bad_input_gives_one_line_and_nonzero_exit(args, fragment, tmp_path):
     assert fragment in lines[0]
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_record_end_to_end_compact_and_with_points(tmp_path):
+    """`record` writes voxels and no clouds, `record --points` the clouds too (the same voxels);
+    a voxel-only recording read on another grid stops `perception train` with one line."""
+    config = tmp_path / "quick.toml"
+    config.write_text("[traffic]\nwarmup_s = 45.0\n")
+    common = ["--frames", "3", "--scene-frames", "1", "--config", str(config), "--seed", "2"]
+    compact, full = tmp_path / "compact", tmp_path / "full"
+    for out, extra in ((compact, []), (full, ["--points"])):
+        result = _cli("record", *common, *extra, "--out", str(out))
+        assert result.returncode == 0, result.stderr
+        assert f"wrote 3 frames to {out}" in result.stdout
+    assert sorted(p.name for p in (compact / "voxels").iterdir()) == [
+        f"scene_{s:04d}.npy" for s in range(3)
+    ]
+    assert not (compact / "sweeps").exists()
+    assert json.loads((compact / RECORDING_FILE).read_text())["format"]["points"] is False
+    stored, clouds = V2XSimDataset(compact), V2XSimDataset(full)
+    assert len(list((full / "sweeps").rglob("*.pcd.bin"))) == sum(
+        int(clouds.frame_info(i).present.sum()) for i in range(len(clouds))
+    )
+    perception = PerceptionConfig()
+    for i in range(len(stored)):
+        points = clouds[i].points_rsu
+        assert points[0].shape[1] == 5 and len(points[0]) > 0
+        want = np.stack([voxelize(p, perception) for p in points])
+        np.testing.assert_array_equal(stored[i].voxels(perception), want)
+
+    other_grid = tmp_path / "grid.toml"
+    other_grid.write_text("[perception]\nvoxel_z_m = 0.25\n")
+    result = _cli(
+        "perception", "train", "--data", str(compact), "--config", str(other_grid),
+        "--val-frames", "1", "--test-frames", "1", "--epochs", "1",
+        "--out", str(tmp_path / "w" / "detector.pt"),
+    )  # fmt: skip
+    assert result.returncode == 2
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert "perception.voxel_z_m=0.5" in lines[0] and "set perception.voxel_z_m = 0.5" in lines[0]
 
 
 def test_unknown_config_key_is_one_line(tmp_path):
