@@ -19,13 +19,13 @@ One layout serves both a V2X-Sim copy and a recording of the synthetic perceptio
 Format (``format`` of the provenance): version 2 stores every scene's voxels, on the grid
 ``format.voxels.grid`` (`bev.VoxelGrid`: half extent, voxel sizes, z range, counts) of the
 recording's perception configuration, and the clouds only where ``format.points`` (``record
---points``): about 0.14 MB a frame at the defaults (102,400 bytes of voxels for 5 agents of
-10 x 128 x 128, the rest tables) against 2.8 MB with the clouds. A recording without
-``format`` (version 1) has clouds only. The sample_data records are the same either way (their
-``filename`` names the cloud, absent without ``--points``). Readers take a frame's voxels from
-the voxel file when its grid is the configuration's (`LoadedFrame.voxels`, no cloud read), else
-voxelise the clouds; a voxel-only recording read with another grid, or asked for points, is
-refused with one line naming the field or ``record --points``.
+--points``): 0.135 MB a frame at the defaults (102,400 bytes of voxels for 5 agents of
+10 x 128 x 128, about 32 kB of tables), 2.9 MB with the clouds (README "Recordings"). A
+recording without ``format`` (version 1) has clouds only. The sample_data records are the same
+either way (their ``filename`` names the cloud, absent without ``--points``). Readers take a
+frame's voxels from the voxel file when its grid is the configuration's (`LoadedFrame.voxels`,
+no cloud read), else voxelise the clouds; a voxel-only recording read with another grid, or
+asked for points, is refused with one line naming the field or ``record --points``.
 
 Poses: a sensor's world pose is ``ego_pose`` x ``calibrated_sensor`` (rotation quaternions w, x,
 y, z). A recording writes each CAV's ego pose at the vehicle's centre on the ground, turned by its
