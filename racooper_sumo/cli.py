@@ -14,7 +14,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from racooper_sumo.config import ConfigError, SimConfig, load_config, with_overrides
+from racooper_sumo.config import (
+    REWARD_KINDS,
+    ConfigError,
+    SimConfig,
+    load_config,
+    with_overrides,
+)
 from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
 
 
@@ -208,6 +214,8 @@ def _sim_config(args: argparse.Namespace) -> SimConfig:
         overrides["seed"] = args.seed
     if args.rsu_junction is not None:
         overrides.setdefault("traffic", {})["rsu_junction"] = args.rsu_junction
+    if getattr(args, "reward", None) is not None:
+        overrides.setdefault("reward", {})["kind"] = args.reward
     return with_overrides(config, overrides)
 
 
@@ -659,7 +667,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         return 0
     print(
         f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
-        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs), validating on "
+        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs, reward "
+        f"{config.reward.kind}), validating on "
         f"{len(split.val)} frames every {args.val_every} episodes"
     )
     agent = train_racooper(
@@ -1011,6 +1020,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=_float,
         default=0.01,
         help="entropy bonus weight of each actor (0.01); higher keeps exploring longer",
+    )
+    train.add_argument(
+        "--reward",
+        choices=REWARD_KINDS,
+        help="reward of a step (reward.kind): paper (Eq. 21, default), normalised, value_rate "
+        "or det_drop (see README, 'Reward variants')",
     )
     train.add_argument(
         "--preset",

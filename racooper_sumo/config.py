@@ -425,13 +425,36 @@ class PerceptionConfig:
         return round((self.z_max_m - self.z_min_m) / self.voxel_z_m)
 
 
+REWARD_KINDS = ("paper", "normalised", "value_rate", "det_drop")
+"""`RewardConfig.kind` choices; see `RewardConfig`."""
+
+
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights of Eq. (21). The text gives lambda_rate = 0.025 (per Mbit/s), lambda_det = 20;
-    Table II prints them the other way round. Set them here to choose."""
+    """The reward of one step. ``kind`` chooses it (R_m in Mbit/s, the mean over the step's
+    sub-steps; dL = L_det before the step minus after it):
+
+    - ``paper`` (default), Eq. (21): lambda_rate sum_m R_m + lambda_det dL.
+    - ``normalised``: (sum_m R_m / R_max) / T + dL / L_0, each term's period sum about 0..1:
+      R_max is the step's sum over RBs of the best link's rate alone on that RB at the highest
+      power level, T the steps of a period and L_0 the period's L_det before its first step.
+    - ``value_rate``: lambda_rate sum_m w_m R_m + lambda_det dL, the rate weighted by what is
+      left to send, w_m = M v_m^t / sum_j v_j^1 (v_m^t of Eq. 19 before the step, v^1 at the
+      period's start; every w_m is 1 while all CAVs hold equal value and nothing is sent).
+    - ``det_drop``: lambda_det dL alone.
+
+    The text gives lambda_rate = 0.025 (per Mbit/s), lambda_det = 20; Table II prints them the
+    other way round. Set them here to choose."""
 
     lambda_rate: float = 0.025
     lambda_det: float = 20.0
+    kind: str = "paper"
+
+    def __post_init__(self) -> None:
+        _require(
+            self.kind in REWARD_KINDS,
+            f"reward.kind={self.kind!r}: unknown; known: {', '.join(REWARD_KINDS)}",
+        )
 
 
 @dataclass(frozen=True)

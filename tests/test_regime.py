@@ -205,10 +205,10 @@ def test_warmup_lengthens_below_the_reference_speed():
 # --- the incremental period and the oracle ----------------------------------------------------
 
 
-def _tiny_periods(detector, num_envs: int, seed: int = 0):
+def _tiny_periods(detector, num_envs: int, seed: int = 0, overrides: dict | None = None):
     config = SimConfig()
     # Expensive cells (a few per step) so that choices matter within the test.
-    config = with_overrides(config, {"features": {"bits_per_value": 32}})
+    config = with_overrides(config, {"features": {"bits_per_value": 32}, **(overrides or {})})
     rng = np.random.default_rng(seed)
     m, k, t, ts = 4, 2, config.timing.steps_per_period, config.timing.substeps_per_step
     gain = 10 ** (rng.uniform(-9, -6, size=(t, ts, m, k)))

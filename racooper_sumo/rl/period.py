@@ -155,6 +155,10 @@ class CollaborativePeriods:
         self.channels: list[PeriodChannel | None] = [None] * e
         self.step_index = np.zeros(e, dtype=np.int64)
         self.det_loss = np.zeros(e)
+        self.initial_det_loss = np.zeros(e)
+        """L_det of each env's period before its first step (the ``normalised`` reward)."""
+        self.initial_value = np.zeros(e)
+        """sum_m v_m^1 of each env's period (the ``value_rate`` reward)."""
         self.cls_loss = np.zeros(e)
         self.carry = np.zeros((e, self.num_links))
         """Part of a cell already sent per link, carried to the next step (carry_partial_cells)."""
@@ -222,9 +226,11 @@ class CollaborativePeriods:
             field[ids] = value
         parts = detection_loss(head, targets, self.config.perception)
         self.det_loss[list(env_ids)] = parts.total.numpy()
+        self.initial_det_loss[list(env_ids)] = self.det_loss[list(env_ids)]
         self.cls_loss[list(env_ids)] = parts.cls.numpy()
         masked = SelectionState(cav_conf, torch.zeros_like(sent[ids]), encoded.cav_mask)
         self.initial_gain[ids] = gain_map(masked.cav_confidence_masked, request_map(rsu_confidence))
+        self.initial_value[list(env_ids)] = self.initial_gain[ids].sum(dim=(-2, -1)).sum(1).numpy()
         self.step_index[list(env_ids)] = 0
         self.carry[list(env_ids)] = 0.0
         self._value = None
@@ -376,6 +382,43 @@ class CollaborativePeriods:
         self.last_head = self.incremental.head_output()
         return loss
 
+    def _reward(
+        self,
+        rates_bps: np.ndarray,
+        rate_mbps: np.ndarray,
+        drop: np.ndarray,
+        value_before: np.ndarray,
+        gains: np.ndarray,
+    ) -> np.ndarray:
+        """The step's reward per env, of ``reward.kind`` (see `config.RewardConfig`).
+
+        ``rates_bps`` [E, Ts, M], ``rate_mbps`` its sum over links averaged over sub-steps
+        [E], ``drop`` L_det before minus after [E], ``value_before`` v_m^t [E, M], ``gains``
+        the step's sub-step gains [E, Ts, M, K]."""
+        cfg = self.config.reward
+        if cfg.kind == "paper":
+            return cfg.lambda_rate * rate_mbps + cfg.lambda_det * drop
+        if cfg.kind == "det_drop":
+            return cfg.lambda_det * drop
+        if cfg.kind == "value_rate":
+            total = self.initial_value[:, None]
+            weight = np.divide(
+                self.num_links * value_before, total, out=np.zeros_like(value_before),
+                where=total > 0,
+            )  # fmt: skip
+            weighted = (rates_bps.mean(axis=1) * weight).sum(axis=-1) / 1e6
+            return cfg.lambda_rate * weighted + cfg.lambda_det * drop
+        # normalised: the rate against the step's best single-link rate on every RB.
+        present = self.cav_mask.numpy()[:, None, :, None]
+        snr = self.power_levels_w.max() * gains * present / self.noise_w  # [E, Ts, M, K]
+        best = self.config.channel.rb_bandwidth_hz * np.log2(1.0 + snr).max(axis=2).sum(-1)
+        rate_max = best.mean(axis=-1)  # [E]
+        rate_term = np.divide(rate_mbps * 1e6, rate_max, out=np.zeros_like(rate_max),
+                              where=rate_max > 0)  # fmt: skip
+        loss_term = np.divide(drop, self.initial_det_loss, out=np.zeros_like(drop),
+                              where=self.initial_det_loss > 0)  # fmt: skip
+        return rate_term / self.steps + loss_term
+
     def _capacity(self, rates_bps: np.ndarray, axis: int) -> np.ndarray:
         """B_m(t) [cells, not floored] of per-sub-step rates (Eq. 13-14)."""
         features = self.config.features
@@ -393,6 +436,7 @@ class CollaborativePeriods:
         """Apply one allocation per environment ([E, M] each) and advance every env one step."""
         rb_index = np.asarray(rb_index, dtype=np.int64)
         power_index = np.asarray(power_index, dtype=np.int64)
+        value_before = self.remaining_value()
         gains = np.stack(
             [
                 self.channels[e].gain_lin[min(int(self.step_index[e]), self.steps - 1)]
@@ -434,8 +478,7 @@ class CollaborativePeriods:
         drop = self.det_loss - loss
         self.det_loss = loss
         rate_mbps = rates.sum(axis=-1).mean(axis=-1) / 1e6
-        reward_cfg = self.config.reward
-        reward = reward_cfg.lambda_rate * rate_mbps + reward_cfg.lambda_det * drop
+        reward = self._reward(rates, rate_mbps, drop, value_before, gains)
         self.step_index += 1
         self._value = None
         left = self.remaining_value().sum(axis=1)
