@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -141,6 +142,7 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
 
     from racooper_sumo.live import LiveScenes
     from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.perception.model import IncrementalHeads
     from racooper_sumo.perception.selection import max_fusion, scatter_max_cells
 
     detector = load_detector(None, config.perception, config.features)
@@ -172,15 +174,21 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
             masks.append(new.scatter_(-1, order, True).view(shape))
         with torch.no_grad():
             fused = rsu.permute(0, 2, 3, 1).contiguous()
-            reduced = detector.reduce(rsu).permute(0, 2, 3, 1).contiguous()
+            reduced = detector.reduce(rsu)
+            heads = IncrementalHeads(detector, envs, *reduced.shape[-2:])
+            heads.reset(torch.arange(envs), reduced)
+            cells = reduced.shape[-2] * reduced.shape[-1]
             start = None
             for k, new in enumerate(masks):  # the first call warms up, outside the timing
                 if k == 1:
                     start = time.perf_counter()
+                # What `CollaborativePeriods.step` does: fuse, reduce and run the heads only
+                # where this step's cells reach, then L_det's inputs (the heads' output).
                 changed = scatter_max_cells(fused, cav, new)
-                flat = reduced.view(-1, reduced.shape[-1])
-                flat[changed] = detector.reduce_cells(fused.view(-1, fused.shape[-1])[changed])
-                detector.heads_on_reduced(reduced.permute(0, 3, 1, 2))
+                values = detector.reduce_cells(fused.view(-1, fused.shape[-1])[changed])
+                heads.update(changed // cells, (changed % cells) // reduced.shape[-1],
+                             changed % reduced.shape[-1], values)  # fmt: skip
+                heads.head_output()
             figures[f"fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 10
             sent = torch.stack(masks).any(dim=0)
             detector.heads(max_fusion(rsu, cav, sent, mask))
@@ -192,21 +200,70 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
 
 
 def env_steps_per_s(config: SimConfig, source: Path, envs: int, steps: int = 80) -> float:
-    """Environment steps per second (perception in the loop) of a batched environment."""
+    """Environment steps per second (perception in the loop) of a batched environment, random
+    actions, on frames already encoded (the second pass over the same frames)."""
     from racooper_sumo.rl.env import BatchedRACooperEnv
 
     env = BatchedRACooperEnv(envs, config, source=source)
-    env.reset(seed=0)
-    rng = np.random.default_rng(0)
     nvec = env.single_action_space.nvec
-    for _ in range(config.timing.steps_per_period):  # fill the feature cache first
-        env.step(rng.integers(0, nvec, size=(envs, len(nvec))))
-    start = time.perf_counter()
-    for _ in range(steps):
-        env.step(rng.integers(0, nvec, size=(envs, len(nvec))))
-    rate = steps * envs / (time.perf_counter() - start)
+    for _ in range(2):  # the first pass fills the frame cache; the second is timed
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        start = time.perf_counter()
+        for _ in range(steps):
+            env.step(rng.integers(0, nvec, size=(envs, len(nvec))))
+        rate = steps * envs / (time.perf_counter() - start)
     env.close()
     return rate
+
+
+class TrainingFigures(NamedTuple):
+    """One HPPO training run's throughput and where its time went."""
+
+    steps_per_s: float
+    """Environment steps per second, PPO updates included."""
+    env_share: float
+    """Share of the time in the environment's steps (fusion, heads, loss, episode starts)."""
+    learner_share: float
+    """The rest: acting, GAE and the PPO updates."""
+
+
+def training_figures(
+    config: SimConfig, source: Path, envs: int, episodes: int = 200, frames: int = 64
+) -> TrainingFigures:
+    """HPPO (the shipped preset) trained for ``episodes`` episodes on ``frames`` frames of a
+    recording, their encodings cached by a first run; the second run is timed."""
+    from racooper_sumo.rl.env import BatchedRACooperEnv
+    from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, hppo_preset, train_hppo
+
+    env = BatchedRACooperEnv(envs, config, source=source, indices=range(frames))
+    step = env.step
+    env_seconds = [0.0]
+
+    def timed_step(actions):
+        start = time.perf_counter()
+        result = step(actions)
+        env_seconds[0] += time.perf_counter() - start
+        return result
+
+    env.step = timed_step
+    train_hppo(  # warm-up: encodes the frames
+        HPPOAgent.from_spaces(env.single_observation_space, env.single_action_space),
+        env,
+        max(frames, envs),
+    )
+    agent = HPPOAgent.from_spaces(
+        env.single_observation_space,
+        env.single_action_space,
+        hppo_preset(DEFAULT_PRESET, seed=config.seed),
+    )
+    env_seconds[0] = 0.0
+    start = time.perf_counter()
+    train_hppo(agent, env, episodes)
+    total = time.perf_counter() - start
+    env.close()
+    share = env_seconds[0] / total
+    return TrainingFigures(agent.env_steps / total, share, 1.0 - share)
 
 
 def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) -> None:
@@ -227,7 +284,16 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
     if source is None:
         print("env: pass --data RECORDING to time environment steps")
         return
+    per_episode = config.timing.steps_per_period
     for envs in (1, 16):
         rate = env_steps_per_s(config, source, envs)
-        episodes_h = rate * 3600 / config.timing.steps_per_period
+        episodes_h = rate * 3600 / per_episode
         print(f"env: {envs:>2} envs: {rate:,.0f} steps/s = {episodes_h:,.0f} episodes/h")
+    for envs in (1, 10):
+        train = training_figures(config, source, envs)
+        print(
+            f"train: {envs:>2} envs: {train.steps_per_s:,.0f} steps/s = "
+            f"{train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO updates "
+            f"({100 * train.env_share:.0f}% env steps, {100 * train.learner_share:.0f}% "
+            "acting and learning)"
+        )

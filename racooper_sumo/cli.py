@@ -715,6 +715,14 @@ def _run_experiment(args: argparse.Namespace) -> int:
     if args.name == "regime":
         return _experiment_regime(args, out)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    policies = _named_policies(args.policy or [])
+    methods += [name for name in policies if name not in methods]
+    reference = args.reference or "racooper"
+    if args.reference is not None and args.reference not in methods:
+        raise UsageError(
+            f"--reference {args.reference}: not among the methods ({', '.join(methods)}); "
+            "pass one of them, or add it to --methods or as --policy NAME=FILE"
+        )
     if args.name in ("case_study", "all"):
         config = load_config(None)
         if args.rsu_junction:
@@ -753,18 +761,48 @@ def _run_experiment(args: argparse.Namespace) -> int:
             backend=args.backend,
             quick_warmup=args.quick,
             data=data,
+            policies=policies,
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
-        paired = ex.paired_table(path)
+        paired = ex.paired_table(path, reference)
         write_csv_atomic(paired, out / f"{name}_paired.csv")
         if not paired.empty:
-            ex.plot_paired(experiment, paired, out / f"{name}_paired.png")
+            ex.plot_forest(paired, out / f"{name}_forest.png", experiment.description)
+            if paired["x"].nunique() > 1:
+                ex.plot_paired(experiment, paired, out / f"{name}_paired.png")
         png = ex.plot_sweep(experiment, table, out / f"{name}.png")
         shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
     return 0
+
+
+def _named_policies(items: list[str]) -> dict[str, str]:
+    """``--policy NAME=FILE`` options as {name: file}: each an HPPO policy run as method NAME."""
+    from racooper_sumo.rl.evaluate import BOUNDS
+    from racooper_sumo.rl.policies import load_hppo_policy
+
+    reserved = {"random", "max_rate", "max_features", "weighted_max_rate", "oracle", "flat_ppo"}
+    reserved |= set(BOUNDS) | {"racooper"}
+    policies: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not path:
+            raise UsageError(f"--policy {item!r}: expected NAME=FILE, e.g. --policy set=set.pt")
+        if name in reserved or name in policies:
+            raise UsageError(
+                f"--policy {item!r}: the name {name} is taken; choose another method name"
+            )
+        if not Path(path).is_file():
+            raise UsageError(f"--policy {item!r}: {path} not found; pass an HPPO policy file")
+        try:
+            load_hppo_policy(Path(path))
+        except ValueError as exc:
+            raise UsageError(f"--policy {item!r}: {exc}") from None
+        policies[name] = path
+    return policies
 
 
 def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
@@ -1081,6 +1119,17 @@ def build_parser() -> argparse.ArgumentParser:
         default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
         "all_features",
         help="methods (those without trained weights are skipped)",
+    )
+    experiment.add_argument(
+        "--policy",
+        action="append",
+        metavar="NAME=FILE",
+        help="also run the HPPO policy FILE as method NAME (repeatable)",
+    )
+    experiment.add_argument(
+        "--reference",
+        help="method the paired tables and the forest plot subtract the others from "
+        "(default racooper)",
     )
     experiment.add_argument("--workers", type=_positive_int, default=2, help="processes (2)")
     experiment.add_argument("--backend", choices=("local", "ray"), default="local")

@@ -20,7 +20,7 @@ import csv
 import json
 import multiprocessing
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -171,9 +171,10 @@ def run_point(
     net: str,
     quick_warmup: bool,
     data: DataFrames | None = None,
+    policies: Mapping[str, str] | None = None,
 ) -> list[dict]:
     """One (point, seed): every method over ``episodes`` live periods, or over the frames of
-    ``data``; one summary row each."""
+    ``data``; one summary row each. ``policies``: more HPPO policies, method name -> file."""
     import torch
 
     from racooper_sumo.perception.detector import load_detector
@@ -187,6 +188,7 @@ def run_point(
         config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
     detector = load_detector(None, config.perception, config.features)
     learned = learned_allocators()
+    learned.update(named_policies(policies or {}, config))
     chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
     if data is not None:
         from racooper_sumo.recorded import RecordedScenes, split_frames
@@ -260,6 +262,19 @@ def _columns(path: Path) -> list[str] | None:
         return next(csv.reader(handle))
 
 
+def named_policies(policies: Mapping[str, str], config: SimConfig) -> dict[str, Callable]:
+    """Allocator factories of HPPO policy files under method names (``--policy NAME=FILE``),
+    each checked against the configuration it runs under."""
+    from racooper_sumo.rl.policies import RACooperAllocator, check_spec, load_hppo_policy
+
+    factories = {}
+    for name, path in policies.items():
+        agent, spec = load_hppo_policy(Path(path))
+        check_spec(spec, config.channel, f"--policy {name}={path}")
+        factories[name] = lambda agent=agent: RACooperAllocator(agent)
+    return factories
+
+
 def run_sweep(
     experiment: Experiment,
     out_dir: Path,
@@ -272,6 +287,7 @@ def run_sweep(
     quick_warmup: bool = False,
     on_point: Callable[[str], None] = print,
     data: DataFrames | None = None,
+    policies: Mapping[str, str] | None = None,
 ) -> Path:
     """Run every (point, seed) not yet in ``<out_dir>/<name>.csv``; returns that CSV. With
     ``data``, on its frames (``experiment`` as `on_data` names it)."""
@@ -295,7 +311,8 @@ def run_sweep(
         on_point(f"{experiment.name}: x={point.x} seed={seed} done")
 
     args = [
-        (p.overrides, s, episodes, list(methods), str(net), quick_warmup, data) for p, s in todo
+        (p.overrides, s, episodes, list(methods), str(net), quick_warmup, data, policies)
+        for p, s in todo
     ]
     if backend == "ray":
         import ray
@@ -482,6 +499,44 @@ def plot_paired(experiment: Experiment, paired: pd.DataFrame, png: Path) -> Path
         label=lambda method: f"minus {method}",
         zero_line=True,
     )
+
+
+def plot_forest(paired: pd.DataFrame, png: Path, title: str = "") -> Path:
+    """A forest plot of a paired table: one row per (x, method), the reference minus that
+    method in AP@0.5 and AP@0.7 [points] with its paired 95% t-interval, a line at 0; an
+    interval clear of 0 is a real difference. Bounds are left out."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from racooper_sumo.rl.evaluate import BOUNDS
+
+    rows = paired[~paired["method"].isin(BOUNDS)].reset_index(drop=True)
+    metrics = [m for m in ("ap50", "ap70") if m in rows]
+    several_x = rows["x"].nunique() > 1
+    labels = [
+        f"{r.method} (x={r.x}, {r.seeds} seeds)" if several_x else f"{r.method} ({r.seeds} seeds)"
+        for r in rows.itertuples()
+    ]
+    reference = rows["reference"].iloc[0] if len(rows) else "racooper"
+    height = 1.0 + 0.32 * max(len(rows), 1)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.4 * len(metrics), height), sharey=True,
+                             squeeze=False)  # fmt: skip
+    y = np.arange(len(rows))[::-1]
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        mean, half = 100.0 * rows[metric], 100.0 * rows[f"{metric}_ci95"]
+        clear = ((mean - half) > 0) | ((mean + half) < 0)
+        for row, (m, h, c) in enumerate(zip(mean, half, clear, strict=True)):
+            ax.errorbar(m, y[row], xerr=h, fmt="o", markersize=4, capsize=3,
+                        color="C0" if c else "C7")  # fmt: skip
+        ax.axvline(0.0, color="black", linewidth=0.8)
+        ax.set_xlabel(f"{reference} minus method, {_ap_name(metric)} [points]")
+        ax.grid(alpha=0.3, axis="x")
+    axes[0][0].set_yticks(y, labels, fontsize=8)
+    fig.suptitle(title or f"paired differences against {reference} (95% t-intervals)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, png)
 
 
 def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> Path:

@@ -193,6 +193,7 @@ def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
         "fading_paired.csv",
         "fading.png",
         "fading_paired.png",
+        "fading_forest.png",
     ):
         assert (out / name).is_file(), name
     rows = pd.read_csv(out / "fading.csv")
@@ -204,6 +205,35 @@ def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
     assert report.returncode == 0, report.stderr
     assert "### fading: paired differences" in report.stdout
     assert "| x | racooper minus | seeds | ap50 | ap70 | sum_rate_mbps |" in report.stdout
+
+
+def test_experiment_runs_a_named_policy_against_the_others_in_a_forest_plot(tmp_path):
+    """``--policy NAME=FILE`` adds a method, ``--reference`` is what the paired table and the
+    forest plot (one x: no plot against x) subtract the others from."""
+    from racooper_sumo.rl.train import DEFAULT_POLICY
+
+    out = tmp_path / "exp"
+    result = _cli(
+        "experiment", "ap", "--quick", "--episodes", "1", "--methods", "max_rate,random",
+        "--policy", f"mine={DEFAULT_POLICY}", "--reference", "mine", "--out", str(out),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert (out / "ap_forest.png").is_file() and not (out / "ap_paired.png").exists()
+    assert sorted(set(pd.read_csv(out / "ap.csv")["method"])) == ["max_rate", "mine", "random"]
+    paired = pd.read_csv(out / "ap_paired.csv")
+    assert set(paired["reference"]) == {"mine"}
+    assert sorted(paired["method"]) == ["max_rate", "random"]
+    for bad, words in (
+        (["--policy", "max_rate=x.pt"], "the name max_rate is taken"),
+        (["--policy", f"other={tmp_path / 'none.pt'}"], "not found"),
+        (["--policy", "noequals"], "expected NAME=FILE"),
+        (["--reference", "oracle"], "--reference oracle: not among the methods"),
+    ):
+        result = _cli("experiment", "ap", "--quick", "--out", str(tmp_path / "bad"), *bad)
+        lines = [line for line in result.stderr.splitlines() if line.strip()]
+        assert result.returncode == 2 and len(lines) == 1, result.stderr
+        assert words in lines[0]
+        assert not (tmp_path / "bad").exists()
 
 
 @pytest.mark.slow
