@@ -739,7 +739,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
     seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
     for name in names:
-        experiment = available[name]
+        experiment = _chosen_points(available[name], args.x)
         if args.rsu_junction:
             experiment = experiment._replace(
                 points=[
@@ -776,6 +776,31 @@ def _run_experiment(args: argparse.Namespace) -> int:
         print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
     return 0
+
+
+def _chosen_points(experiment, chosen: str | None):
+    """``experiment`` with only the points whose x is in ``--x A,B`` (all without it)."""
+    if chosen is None:
+        return experiment
+    wanted = [value.strip() for value in chosen.split(",") if value.strip()]
+    known = {str(point.x): point for point in experiment.points}
+    for value in wanted:
+        try:
+            match = next(k for k in known if k == value or _same_number(k, value))
+        except StopIteration:
+            raise UsageError(
+                f"--x {value}: not a point of experiment {experiment.name}; its points: "
+                f"{', '.join(known)}"
+            ) from None
+        wanted[wanted.index(value)] = match
+    return experiment._replace(points=[known[value] for value in dict.fromkeys(wanted)])
+
+
+def _same_number(a: str, b: str) -> bool:
+    try:
+        return float(a) == float(b)
+    except ValueError:
+        return False
 
 
 def _named_policies(items: list[str]) -> dict[str, str]:
@@ -1119,6 +1144,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
         "all_features",
         help="methods (those without trained weights are skipped)",
+    )
+    experiment.add_argument(
+        "--x",
+        metavar="A,B",
+        help="run only these points of the sweep, e.g. bandwidth --x 2.5,3.5 or period --x 100",
     )
     experiment.add_argument(
         "--policy",

@@ -186,6 +186,9 @@ def test_experiment_end_to_end_writes_sweep_summary_paired_and_report(tmp_path):
     out = tmp_path / "exp"
     args = ["--quick", "--episodes", "1", "--methods", "racooper,max_rate", "--out", str(out)]
     result = _cli("experiment", "fading", *args)
+    chosen = _cli("experiment", "bandwidth", "--x", "2.5", *args[:-1], str(tmp_path / "bw"))
+    assert chosen.returncode == 0, chosen.stderr
+    assert sorted(set(pd.read_csv(tmp_path / "bw" / "bandwidth.csv")["x"])) == [2.5]
     assert result.returncode == 0, result.stderr
     for name in (
         "fading.csv",
@@ -228,6 +231,7 @@ def test_experiment_runs_a_named_policy_against_the_others_in_a_forest_plot(tmp_
         (["--policy", f"other={tmp_path / 'none.pt'}"], "not found"),
         (["--policy", "noequals"], "expected NAME=FILE"),
         (["--reference", "oracle"], "--reference oracle: not among the methods"),
+        (["--x", "2.7"], "--x 2.7: not a point of experiment ap; its points: 3.0"),
     ):
         result = _cli("experiment", "ap", "--quick", "--out", str(tmp_path / "bad"), *bad)
         lines = [line for line in result.stderr.splitlines() if line.strip()]
