@@ -218,14 +218,18 @@ def env_steps_per_s(config: SimConfig, source: Path, envs: int, steps: int = 80)
 
 
 class TrainingFigures(NamedTuple):
-    """One HPPO training run's throughput and where its time went."""
+    """One HPPO training run's throughput and where its time went (shares of the run)."""
 
     steps_per_s: float
     """Environment steps per second, PPO updates included."""
-    env_share: float
-    """Share of the time in the environment's steps (fusion, heads, loss, episode starts)."""
+    period_share: float
+    """`CollaborativePeriods.step`: rates, selection, fusion, heads, L_det, reward."""
+    start_share: float
+    """Episode starts: the frame, its channel draws, `CollaborativePeriods.start`."""
+    env_other_share: float
+    """The rest of the environment's steps (observations, autoreset bookkeeping)."""
     learner_share: float
-    """The rest: acting, GAE and the PPO updates."""
+    """Outside the environment: acting, GAE and the PPO updates."""
 
 
 def training_figures(
@@ -237,16 +241,20 @@ def training_figures(
     from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, hppo_preset, train_hppo
 
     env = BatchedRACooperEnv(envs, config, source=source, indices=range(frames))
-    step = env.step
-    env_seconds = [0.0]
+    seconds = {"step": 0.0, "period": 0.0, "start": 0.0}
 
-    def timed_step(actions):
-        start = time.perf_counter()
-        result = step(actions)
-        env_seconds[0] += time.perf_counter() - start
-        return result
+    def timed(name: str, function: Callable) -> Callable:
+        def call(*args):
+            start = time.perf_counter()
+            result = function(*args)
+            seconds[name] += time.perf_counter() - start
+            return result
 
-    env.step = timed_step
+        return call
+
+    env.step = timed("step", env.step)
+    env.periods.step = timed("period", env.periods.step)
+    env._start = timed("start", env._start)
     train_hppo(  # warm-up: encodes the frames
         HPPOAgent.from_spaces(env.single_observation_space, env.single_action_space),
         env,
@@ -257,13 +265,20 @@ def training_figures(
         env.single_action_space,
         hppo_preset(DEFAULT_PRESET, seed=config.seed),
     )
-    env_seconds[0] = 0.0
+    seconds.update(dict.fromkeys(seconds, 0.0))
     start = time.perf_counter()
     train_hppo(agent, env, episodes)
     total = time.perf_counter() - start
     env.close()
-    share = env_seconds[0] / total
-    return TrainingFigures(agent.env_steps / total, share, 1.0 - share)
+    # Episode starts run inside env.step (autoreset) and once at the first reset.
+    in_env = max(seconds["step"], seconds["period"] + seconds["start"])
+    return TrainingFigures(
+        steps_per_s=agent.env_steps / total,
+        period_share=seconds["period"] / total,
+        start_share=seconds["start"] / total,
+        env_other_share=(in_env - seconds["period"] - seconds["start"]) / total,
+        learner_share=1.0 - in_env / total,
+    )
 
 
 def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) -> None:
@@ -293,7 +308,8 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
         train = training_figures(config, source, envs)
         print(
             f"train: {envs:>2} envs: {train.steps_per_s:,.0f} steps/s = "
-            f"{train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO updates "
-            f"({100 * train.env_share:.0f}% env steps, {100 * train.learner_share:.0f}% "
-            "acting and learning)"
+            f"{train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO updates; "
+            f"time: period steps {100 * train.period_share:.0f}%, episode starts "
+            f"{100 * train.start_share:.0f}%, rest of env {100 * train.env_other_share:.0f}%, "
+            f"acting + learning {100 * train.learner_share:.0f}%"
         )

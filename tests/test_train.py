@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pandas as pd
+import pytest
 import torch
 
 from racooper_sumo.perception.datasets import V2XSimDataset
@@ -147,3 +148,14 @@ def test_flat_ppo_trains_a_few_updates_and_run_uses_both_policies(
     assert result.returncode == 0, result.stderr
     summary = pd.read_csv(out / "summary.csv")
     assert {"racooper", "flat_ppo", "max_rate", "rsu_alone"} <= set(summary["method"])
+
+
+def test_training_benchmark_accounts_for_the_whole_run(quick_config, tiny_recording):
+    """`bench`'s training figure: the shares of the run add up to one, every part is timed."""
+    from racooper_sumo.bench import training_figures
+
+    figures = training_figures(quick_config, tiny_recording, envs=2, episodes=4, frames=4)
+    shares = figures[1:]
+    assert figures.steps_per_s > 0
+    assert all(share >= 0 for share in shares) and sum(shares) == pytest.approx(1.0)
+    assert figures.period_share > 0 and figures.start_share > 0 and figures.learner_share > 0
