@@ -5,7 +5,7 @@ Two PPO learners act in sequence at every decision step. The RB level sees s_eta
 picks one RB per link (M independent categoricals over K); the power level sees
 s_p = [s_eta, one-hot of the chosen RBs (M*K)] and picks one power level per link (M
 categoricals over P). Each level has its own actor and critic (`rl.networks`: MLP 500-250-125
-ReLU, Table II) and is updated on its own transitions
+ReLU, Table II, or a per-link set network) and is updated on its own transitions
 (s_eta, a_eta, r, s_eta') and (s_p, a_p, r, s_p') with the same rewards (Algorithm 1;
 the learner is `rl.ppo`, the environment contract `rl.vector`). Greedy evaluation takes the
 argmax of both levels (Section IV-D).
@@ -33,7 +33,7 @@ from torch import nn
 from racooper_sumo.config import ConfigError
 from racooper_sumo.io import torch_save_atomic
 from racooper_sumo.rl.allocators import NO_RB, Allocation
-from racooper_sumo.rl.networks import MLP, power_level_state
+from racooper_sumo.rl.networks import NETWORKS, build_networks, power_level_state
 from racooper_sumo.rl.ppo import (
     EpisodeRecord,
     GAEResult,
@@ -74,8 +74,12 @@ CHECKPOINT_VERSION = 1
 class HPPOConfig:
     """HPPO hyper-parameters. Defaults: paper Table II where it gives them, CleanRL's PPO else."""
 
+    network: str = "mlp"
+    """Actors and critics: ``"mlp"`` on the flat state (Table II) or ``"set"``, per link and
+    permutation-equivariant over links (`rl.networks`). Files saved before the field: mlp."""
     hidden_sizes: tuple[int, ...] = (500, 250, 125)
-    """Hidden layer widths of every actor and critic (ReLU after each)."""
+    """Hidden layer widths of every actor and critic of network ``"mlp"`` (ReLU after each);
+    the set network's sizes are `rl.networks.SET_WIDTH` and `SET_BLOCKS`."""
     actor_lr: float = 1e-4
     critic_lr: float = 3e-4
     clip_epsilon: float = 0.2
@@ -93,6 +97,10 @@ class HPPOConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        if self.network not in NETWORKS:
+            raise ConfigError(
+                f"hppo.network={self.network!r}: unknown; known: {', '.join(NETWORKS)}"
+            )
         object.__setattr__(self, "hidden_sizes", tuple(self.hidden_sizes))
         if not self.hidden_sizes or not all(
             isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in self.hidden_sizes
@@ -153,16 +161,25 @@ class PPOLevel(nn.Module):
         self,
         state_dim: int,
         num_links: int,
+        num_rbs: int,
         num_choices: int,
+        power_level: bool,
         config: HPPOConfig,
         generator: torch.Generator,
     ) -> None:
         super().__init__()
         self.num_links = num_links
         self.num_choices = num_choices
-        # Small last-layer gain: the policy starts near uniform, the critic near zero scale.
-        self.actor = MLP(state_dim, config.hidden_sizes, num_links * num_choices, 0.01, generator)
-        self.critic = MLP(state_dim, config.hidden_sizes, 1, 1.0, generator)
+        self.actor, self.critic = build_networks(
+            config.network,
+            state_dim,
+            num_links,
+            num_rbs,
+            num_choices,
+            power_level,
+            config.hidden_sizes,
+            generator,
+        )
         self.actor_optimizer = torch.optim.Adam(
             self.actor.parameters(), lr=config.actor_lr, foreach=True
         )
@@ -206,9 +223,17 @@ class HPPOAgent(nn.Module):
         self.num_powers = int(num_powers)
         self.generator = torch.Generator().manual_seed(self.config.seed)
         power_state_dim = self.obs_dim + self.num_links * self.num_rbs
-        self.rb_level = PPOLevel(obs_dim, num_links, num_rbs, self.config, self.generator)
+        levels = dict(
+            num_links=self.num_links,
+            num_rbs=self.num_rbs,
+            config=self.config,
+            generator=self.generator,
+        )
+        self.rb_level = PPOLevel(
+            self.obs_dim, num_choices=self.num_rbs, power_level=False, **levels
+        )
         self.power_level = PPOLevel(
-            power_state_dim, num_links, num_powers, self.config, self.generator
+            power_state_dim, num_choices=self.num_powers, power_level=True, **levels
         )
         self.episodes_done = 0
         self.updates_done = 0

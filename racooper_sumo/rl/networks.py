@@ -1,4 +1,5 @@
-"""The actor and critic networks of an HPPO level.
+"""The actor and critic networks of an HPPO level: an MLP on the flat state, or a set network
+that reads the state link by link.
 
 Layout of the states, for M links, K RBs (`rl.env`, `rl.period.observation`):
 
@@ -10,6 +11,14 @@ Layout of the states, for M links, K RBs (`rl.env`, `rl.period.observation`):
 Every actor maps a state [N, S] to logits that view as [N, M, C] (C = K at the RB level, P at
 the power level); every critic maps it to [N, 1]. Weights are initialised orthogonally
 (CleanRL) from the caller's ``torch.Generator``; nothing here draws from the global RNG.
+
+``"mlp"`` (Table II): a ReLU MLP on the flat state, so each output is tied to a slot index.
+``"set"``: per-link features ``[alpha_m, fading_m (K), v_m, mask_m, t/T]`` (the power level
+adds the one-hot of RB_m and the number of present links on each RB), a per-link encoder
+shared by all links, :data:`SET_BLOCKS` residual blocks of masked self-attention over the
+present links, then a per-link head giving that link's C logits (actor), or mean and max
+pooling over the present links and an MLP to one value (critic). The actor is permutation-
+equivariant over links and the critic invariant, up to floating-point rounding.
 """
 
 from __future__ import annotations
@@ -18,6 +27,17 @@ import math
 
 import torch
 from torch import nn
+from torch.nn import functional
+
+NETWORKS = ("mlp", "set")
+"""Choices of `HPPOConfig.network`."""
+
+SET_WIDTH = 64
+"""Width of the set network's per-link features, attention and heads."""
+SET_HEADS = 2
+"""Attention heads of each block (SET_WIDTH / SET_HEADS features a head)."""
+SET_BLOCKS = 1
+"""Self-attention blocks over links."""
 
 
 def power_level_state(
@@ -73,3 +93,171 @@ class MLP(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
+
+
+def set_state_dim(num_links: int, num_rbs: int, power_level: bool) -> int:
+    """The state length the set network reads: D for s_eta, D + MK for s_p."""
+    obs_dim = 3 * num_links + num_links * num_rbs + 1
+    return obs_dim + (num_links * num_rbs if power_level else 0)
+
+
+class LinkFeatures(nn.Module):
+    """Per-link features of a flat state [N, S] -> [N, M, F], and the present links [N, M].
+
+    F = K + 4 at the RB level: ``[alpha_m, fading_m (K), v_m, mask_m, t/T]``; the power level
+    adds the one-hot of RB_m (K) and the number of present links on each RB (K)."""
+
+    def __init__(self, num_links: int, num_rbs: int, power_level: bool) -> None:
+        super().__init__()
+        m, k = num_links, num_rbs
+        obs_dim = set_state_dim(m, k, power_level=False)
+        rows = []
+        for link in range(m):
+            row = [link, *range(m + link * k, m + (link + 1) * k), m + m * k + link]
+            row += [2 * m + m * k + link, obs_dim - 1]
+            if power_level:
+                row += range(obs_dim + link * k, obs_dim + (link + 1) * k)
+            rows.append(row)
+        # One gather reads every link's features; not saved with the weights.
+        self.register_buffer("index", torch.tensor(rows), persistent=False)
+        self.mask_column = k + 2  # mask_m's place in a row
+        self.power_level = power_level
+        self.num_rbs = k
+        self.out_features = k + 4 + (2 * k if power_level else 0)
+
+    def forward(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        features = state[:, self.index]
+        present = features[..., self.mask_column] > 0.5
+        if self.power_level:
+            one_hot = features[..., -self.num_rbs :]
+            per_rb = (one_hot * present.unsqueeze(-1)).sum(1, keepdim=True)
+            features = torch.cat([features, per_rb.expand_as(one_hot)], dim=-1)
+        return features, present
+
+
+class AttentionBlock(nn.Module):
+    """Residual block: masked multi-head self-attention over links, then a residual per-link
+    feed-forward layer."""
+
+    def __init__(self, width: int, heads: int, generator: torch.Generator) -> None:
+        super().__init__()
+        self.heads = heads
+        self.qkv = orthogonal_linear(width, 3 * width, 1.0, generator)
+        self.project = orthogonal_linear(width, width, 1.0, generator)
+        self.feed_forward = nn.Sequential(
+            orthogonal_linear(width, width, math.sqrt(2), generator),
+            nn.ReLU(),
+            orthogonal_linear(width, width, 1.0, generator),
+        )
+
+    def forward(self, x: torch.Tensor, attend: torch.Tensor) -> torch.Tensor:
+        """x [N, M, W]; attend [N, 1, 1, M] (True: that link is attended to)."""
+        n, m, width = x.shape
+        qkv = self.qkv(x).view(n, m, 3, self.heads, width // self.heads)
+        q, k, v = qkv.permute(2, 0, 3, 1, 4)
+        mixed = functional.scaled_dot_product_attention(q, k, v, attn_mask=attend)
+        x = x + self.project(mixed.transpose(1, 2).reshape(n, m, width))
+        return x + self.feed_forward(x)
+
+
+class LinkEncoder(nn.Module):
+    """Flat state [N, S] -> per-link encodings [N, M, W] after self-attention over the present
+    links, and the present links [N, M]."""
+
+    def __init__(
+        self, num_links: int, num_rbs: int, power_level: bool, generator: torch.Generator
+    ) -> None:
+        super().__init__()
+        self.features = LinkFeatures(num_links, num_rbs, power_level)
+        self.embed = nn.Sequential(
+            orthogonal_linear(self.features.out_features, SET_WIDTH, math.sqrt(2), generator),
+            nn.ReLU(),
+            orthogonal_linear(SET_WIDTH, SET_WIDTH, math.sqrt(2), generator),
+        )
+        self.blocks = nn.ModuleList(
+            AttentionBlock(SET_WIDTH, SET_HEADS, generator) for _ in range(SET_BLOCKS)
+        )
+
+    def forward(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        features, present = self.features(state)
+        # A state with no link present attends to all of them (its actions are all ignored).
+        attend = (present | ~present.any(-1, keepdim=True))[:, None, None, :]
+        x = self.embed(features)
+        for block in self.blocks:
+            x = block(x, attend)
+        return x, present
+
+
+class SetActor(nn.Module):
+    """Per-link logits [N, M, C] from a shared head on each link's encoding."""
+
+    def __init__(
+        self,
+        num_links: int,
+        num_rbs: int,
+        num_choices: int,
+        power_level: bool,
+        generator: torch.Generator,
+    ) -> None:
+        super().__init__()
+        self.encoder = LinkEncoder(num_links, num_rbs, power_level, generator)
+        self.head = nn.Sequential(
+            orthogonal_linear(SET_WIDTH, SET_WIDTH, math.sqrt(2), generator),
+            nn.ReLU(),
+            orthogonal_linear(SET_WIDTH, num_choices, 0.01, generator),
+        )
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        encoded, _ = self.encoder(state)
+        return self.head(encoded)
+
+
+class SetCritic(nn.Module):
+    """One value [N, 1] from the mean and max of the present links' encodings."""
+
+    def __init__(
+        self, num_links: int, num_rbs: int, power_level: bool, generator: torch.Generator
+    ) -> None:
+        super().__init__()
+        self.encoder = LinkEncoder(num_links, num_rbs, power_level, generator)
+        self.head = nn.Sequential(
+            orthogonal_linear(2 * SET_WIDTH, SET_WIDTH, math.sqrt(2), generator),
+            nn.ReLU(),
+            orthogonal_linear(SET_WIDTH, 1, 1.0, generator),
+        )
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        encoded, present = self.encoder(state)
+        weight = present.unsqueeze(-1).to(encoded.dtype)
+        mean = (encoded * weight).sum(1) / weight.sum(1).clamp(min=1.0)
+        largest = encoded.masked_fill(~present.unsqueeze(-1), -math.inf).amax(1)
+        largest = torch.where(present.any(-1, keepdim=True), largest, 0.0)
+        return self.head(torch.cat([mean, largest], dim=-1))
+
+
+def build_networks(
+    network: str,
+    state_dim: int,
+    num_links: int,
+    num_rbs: int,
+    num_choices: int,
+    power_level: bool,
+    hidden_sizes: tuple[int, ...],
+    generator: torch.Generator,
+) -> tuple[nn.Module, nn.Module]:
+    """(actor, critic) of one level, the actor drawn first from ``generator``."""
+    if network == "mlp":
+        # Small last-layer gain: the policy starts near uniform, the critic near zero scale.
+        actor = MLP(state_dim, hidden_sizes, num_links * num_choices, 0.01, generator)
+        return actor, MLP(state_dim, hidden_sizes, 1, 1.0, generator)
+    if network != "set":
+        raise ValueError(f"network={network!r}: unknown; known: {', '.join(NETWORKS)}")
+    obs_dim = set_state_dim(num_links, num_rbs, power_level=False)
+    given = state_dim - (num_links * num_rbs if power_level else 0)
+    if given != obs_dim:
+        raise ValueError(
+            f"network 'set' reads the s_eta layout of rl.env: 3M + MK + 1 = {obs_dim} values "
+            f"for M={num_links}, K={num_rbs}; this observation has {given}: use network 'mlp'"
+        )
+    actor = SetActor(num_links, num_rbs, num_choices, power_level, generator)
+    return actor, SetCritic(num_links, num_rbs, power_level, generator)
