@@ -129,8 +129,15 @@ def _spec_from(record: dict | None, num_links: int, num_rbs: int, num_powers: in
     return spec
 
 
-def check_spec(spec: PolicySpec, channel: ChannelConfig, what: str) -> None:
-    """Refuse a policy trained for another M, K, power levels or observation layout."""
+def check_spec(
+    spec: PolicySpec,
+    channel: ChannelConfig,
+    what: str,
+    fix: str = "train one for this configuration (`racooper-sumo train`) or leave the method "
+    "out of --methods",
+) -> None:
+    """Refuse a policy trained for another M, K, power levels or observation layout; the
+    message ends with ``fix``."""
     wanted = config_spec(channel)
     same = (
         spec.num_links == wanted.num_links
@@ -146,9 +153,7 @@ def check_spec(spec: PolicySpec, channel: ChannelConfig, what: str) -> None:
             else ""
         )
         raise ValueError(
-            f"{what}: trained for {spec.describe()}, configured {wanted.describe()}{layouts}; "
-            "train one for this configuration (`racooper-sumo train`) or leave the method out "
-            "of --methods"
+            f"{what}: trained for {spec.describe()}, configured {wanted.describe()}{layouts}; {fix}"
         )
 
 
