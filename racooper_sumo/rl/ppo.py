@@ -288,7 +288,8 @@ def train_hppo(
             next_obs, rewards, terminated, truncated, infos = vec_env.step(
                 torch.cat([rb, power], dim=1).numpy()
             )
-            # Copies into the buffers: a vector env may overwrite its arrays on its next step.
+            # Copies: a vector env may overwrite its arrays on its next step.
+            flight.obs.numpy()[...] = obs_batch(next_obs, num_envs, obs_dim)
             buf.rewards[step] = np.reshape(rewards, num_envs)
             buf.terminated[step] = np.reshape(terminated, num_envs)
             truncated = np.array(truncated, dtype=bool).reshape(num_envs)
@@ -326,7 +327,6 @@ def train_hppo(
                 flight.episode_length[i] = 0
                 flight.reward_terms[i] = {}
             agent.env_steps += num_envs
-            flight.obs.numpy()[...] = obs_batch(next_obs, num_envs, obs_dim)
             step += 1
 
         # Episodes still running at the cut continue next rollout: bootstrap them here.
