@@ -161,3 +161,46 @@ def test_sb3_make_vec_env_with_four_live_envs_steps(quick_config, untrained_dete
         assert len({tuple(np.round(o, 4)) for o in vec.reset()}) > 1
     finally:
         vec.close()
+
+
+def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
+    quick_config, tiny_recording
+):
+    """A recorded frame is cached only where a period reads it (`_SparseEncoding`); the
+    period it plays equals, step by step, the one played from the frame's whole features."""
+    import dataclasses
+
+    import torch
+
+    from racooper_sumo.config import PerceptionConfig
+    from racooper_sumo.perception.detector import encode_batch
+    from racooper_sumo.recorded import slot_sample
+    from racooper_sumo.rl.env import _SparseEncoding
+
+    # The shipped detector and the default sparse map: some cells sendable, most not.
+    config = dataclasses.replace(quick_config, perception=PerceptionConfig())
+    envs = [BatchedRACooperEnv(1, config, source=tiny_recording) for _ in range(2)]
+    envs[0].reset(seed=0)  # caches the first frame
+    frames = envs[0]._recorded
+    index = frames.indices[0]
+    sample = slot_sample(frames.dataset[index], frames.cache[index].mask, config.perception)
+    with torch.no_grad():
+        whole = encode_batch(frames.detector, [sample])
+    sparse = frames.cache[index].encoded
+    assert isinstance(sparse, _SparseEncoding)
+    assert 0 < len(sparse.cav_values) < whole.cav_features[0].shape[-1] ** 2 * 4
+    periods = [env.periods for env in envs]
+    channel = envs[0].periods.channels[0]
+    gt = [envs[0].periods.gt_boxes[0]]
+    periods[1].start([0], [channel], whole, gt)
+    periods[0].start([0], [channel], sparse.expand(), gt, sparse.maps)
+    rng = np.random.default_rng(0)
+    for _ in range(config.timing.steps_per_period):
+        rb = rng.integers(0, 2, size=(1, 4))
+        power = rng.integers(0, 3, size=(1, 4))
+        a, b = periods[0].step(rb, power), periods[1].step(rb, power)
+        np.testing.assert_allclose(a.reward, b.reward, rtol=1e-6, atol=1e-7)
+        np.testing.assert_array_equal(a.cells_sent, b.cells_sent)
+    assert periods[0].selection.sent.any()
+    for env in envs:
+        env.close()

@@ -80,7 +80,7 @@ class _PeriodFrame:
 class _SparseEncoding(NamedTuple):
     """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
     F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
-    and the maps computed from the whole features. About 1.5 MB a frame at the defaults,
+    and the maps computed from the whole features. About 1.4 MB a frame at the defaults,
     against 10 MB for the whole float32 features."""
 
     maps: PrecomputedMaps
@@ -287,7 +287,7 @@ class RecordedFrames:
     """Frames of a recording / V2X-Sim copy over ``indices``.
 
     With max fusion, a frame is encoded once, the first time it is played, and its encoding is
-    cached only where a period reads it (`_SparseEncoding`, about 1.5 MB a frame; the whole
+    cached only where a period reads it (`_SparseEncoding`, about 1.4 MB a frame; the whole
     encoder output is 512 values a cell for each of the 1 + M agents, 10 MB a frame). With
     attention fusion, which reads every cell, the voxelised frame (packed occupancy, about
     100 kB) is cached instead and encoded whenever an episode starts.
