@@ -16,7 +16,7 @@ from racooper_sumo.cli import main
 from racooper_sumo.config import ConfigError
 from racooper_sumo.rl.env import BatchedRACooperEnv
 from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig, power_level_state, train_hppo
-from racooper_sumo.rl.train import DEFAULT_POLICY
+from racooper_sumo.rl.train import DEFAULT_POLICY, PAPER_POLICY
 
 NUM_STATES = 200
 FOLLOWS_AT_LEAST = 0.9
@@ -204,9 +204,17 @@ def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
 
 
 def test_files_saved_before_the_network_field_load_as_mlp():
-    payload = torch.load(DEFAULT_POLICY, map_location="cpu", weights_only=True)
+    # The shipped paper's agent was trained and saved before the field existed.
+    payload = torch.load(PAPER_POLICY, map_location="cpu", weights_only=True)
     assert "network" not in payload["config"]
-    assert HPPOAgent.load(DEFAULT_POLICY).config.network == "mlp"
+    assert HPPOAgent.load(PAPER_POLICY).config.network == "mlp"
+
+
+def test_the_shipped_policy_is_the_set_network_and_the_papers_agent_beside_it():
+    assert HPPOAgent.load(DEFAULT_POLICY).config.network == "set"
+    paper = HPPOAgent.load(PAPER_POLICY)
+    assert paper.config.network == "mlp" and paper.config.hidden_sizes == (500, 250, 125)
+    assert paper.config.update_every_episodes == 10 and paper.config.actor_lr == 1e-4
 
 
 def test_unknown_network_is_one_clear_config_error(tmp_path: Path, capsys):

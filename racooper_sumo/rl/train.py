@@ -27,6 +27,9 @@ from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_pr
 PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
 DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
 """HPPO policy shipped in the package, trained at 3 MHz by ``racooper-sumo train``."""
+PAPER_POLICY = PACKAGE_DATA / "racooper_paper.pt"
+"""The paper's agent as Table II writes it (``train --preset paper``, MLP, 20,000 episodes),
+shipped beside the better policy (docs/results.md); run it with ``--policy``."""
 DEFAULT_FLAT_POLICY = PACKAGE_DATA / "flat_ppo.zip"
 """Flat PPO (stable-baselines3) baseline shipped in the package."""
 
