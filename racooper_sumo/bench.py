@@ -177,7 +177,6 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
             reduced = detector.reduce(rsu)
             heads = IncrementalHeads(detector, envs, *reduced.shape[-2:])
             heads.reset(torch.arange(envs), reduced)
-            cells = reduced.shape[-2] * reduced.shape[-1]
             start = None
             for k, new in enumerate(masks):  # the first call warms up, outside the timing
                 if k == 1:
@@ -186,8 +185,7 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
                 # where this step's cells reach, then L_det's inputs (the heads' output).
                 changed = scatter_max_cells(fused, cav, new)
                 values = detector.reduce_cells(fused.view(-1, fused.shape[-1])[changed])
-                heads.update(changed // cells, (changed % cells) // reduced.shape[-1],
-                             changed % reduced.shape[-1], values)  # fmt: skip
+                heads.update(changed, values)
                 heads.head_output()
             figures[f"fusion_heads_s_per_step_{envs}env"] = (time.perf_counter() - start) / 10
             sent = torch.stack(masks).any(dim=0)

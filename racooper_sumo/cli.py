@@ -833,34 +833,35 @@ def _chosen_points(experiment, chosen: str | None):
     """``experiment`` with only the points whose x is in ``--x A,B`` (all without it)."""
     if chosen is None:
         return experiment
-    wanted = [value.strip() for value in chosen.split(",") if value.strip()]
-    known = {str(point.x): point for point in experiment.points}
-    for value in wanted:
-        try:
-            match = next(k for k in known if k == value or _same_number(k, value))
-        except StopIteration:
+    known = {_point_key(point.x): point for point in experiment.points}
+    keys = []
+    for value in (value.strip() for value in chosen.split(",")):
+        if not value:
+            continue
+        if _point_key(value) not in known:
             raise UsageError(
                 f"--x {value}: not a point of experiment {experiment.name}; its points: "
-                f"{', '.join(known)}"
-            ) from None
-        wanted[wanted.index(value)] = match
-    return experiment._replace(points=[known[value] for value in dict.fromkeys(wanted)])
+                f"{', '.join(str(point.x) for point in experiment.points)}"
+            )
+        keys.append(_point_key(value))
+    return experiment._replace(points=[known[key] for key in dict.fromkeys(keys)])
 
 
-def _same_number(a: str, b: str) -> bool:
+def _point_key(x: object) -> float | str:
+    """A sweep point's x as --x compares it: a number by value (2.5 = 2.50), else its text."""
     try:
-        return float(a) == float(b)
+        return float(x)
     except ValueError:
-        return False
+        return str(x)
 
 
 def _named_policies(items: list[str]) -> dict[str, str]:
     """``--policy NAME=FILE`` options as {name: file}: each an HPPO policy run as method NAME."""
+    from racooper_sumo.rl.allocators import BASELINES
     from racooper_sumo.rl.evaluate import BOUNDS
-    from racooper_sumo.rl.policies import load_hppo_policy
+    from racooper_sumo.rl.policies import FlatPPOAllocator, RACooperAllocator, load_hppo_policy
 
-    reserved = {"random", "max_rate", "max_features", "weighted_max_rate", "oracle", "flat_ppo"}
-    reserved |= set(BOUNDS) | {"racooper"}
+    reserved = {*BASELINES, *BOUNDS, RACooperAllocator.name, FlatPPOAllocator.name}
     policies: dict[str, str] = {}
     for item in items:
         name, sep, path = item.partition("=")

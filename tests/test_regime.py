@@ -270,7 +270,7 @@ def test_incremental_heads_equal_the_dense_heads_cell_by_cell(detector):
         row, col = torch.tensor(rows), torch.tensor(cols)
         values = torch.rand(3, channels, generator=gen)
         reduced[maps, :, row, col] = values
-        changed = heads.update(maps, row, col, values)
+        changed = heads.update((maps * 32 + row) * 32 + col, values)
         assert changed.tolist() == [0, 2]
         with torch.no_grad():
             dense = detector.heads_on_reduced(reduced)

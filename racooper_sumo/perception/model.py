@@ -246,16 +246,20 @@ class IncrementalHeads:
         return self.head_output(maps)
 
     @torch.no_grad()
-    def update(self, maps: Tensor, row: Tensor, col: Tensor, values: Tensor) -> Tensor:
-        """Set the reduced map's cells (``maps``, ``row``, ``col``) [N] to ``values`` [N, C]
-        and recompute what they reach. Returns the maps that changed, sorted and unique."""
-        if len(maps) == 0:
+    def update(self, cells: Tensor, values: Tensor) -> Tensor:
+        """Set the reduced map's ``cells`` [N] (flat indices ``b X Y + x Y + y``, as
+        `scatter_max_cells` returns them) to ``values`` [N, C] and recompute what they reach.
+        Returns the maps that changed, sorted and unique."""
+        size_x, size_y = self.size
+        maps = torch.div(cells, size_x * size_y, rounding_mode="floor")
+        if len(cells) == 0:
             return maps
+        row = torch.div(cells % (size_x * size_y), size_y, rounding_mode="floor")
+        col = cells % size_y
         self.inputs[0][maps, row + 1, col + 1] = values
         changed = torch.unique(maps)
         reach = torch.zeros(len(changed), 1, *self.size)
         reach[torch.searchsorted(changed, maps), 0, row, col] = 1.0
-        size_x, size_y = self.size
         for index, (weight, bias) in enumerate(self.layers):
             reach = torch.nn.functional.max_pool2d(reach, 3, stride=1, padding=1)
             local, i, j = reach[:, 0].nonzero(as_tuple=True)

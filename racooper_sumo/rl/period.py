@@ -113,6 +113,23 @@ def precompute_maps(
     )
 
 
+def _fuse_received(
+    detector: BevDetector,
+    fused_cells: torch.Tensor,
+    reduced_cells: torch.Tensor,
+    cav_features: torch.Tensor,
+    new_cells: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Max-fuse the cells received (``new_cells`` [B, M, H, W]) into ``fused_cells`` [B, H, W,
+    C'] and re-reduce those cells into ``reduced_cells`` [B, H, W, head_channels], in place.
+    Returns the cells that received something (flat indices, `scatter_max_cells`) and their
+    reduced values [N, head_channels]."""
+    changed = scatter_max_cells(fused_cells, cav_features, new_cells)
+    values = detector.reduce_cells(fused_cells.view(-1, fused_cells.shape[-1])[changed])
+    reduced_cells.view(-1, reduced_cells.shape[-1])[changed] = values
+    return changed, values
+
+
 class CollaborativePeriods:
     """E environments, each inside one period; `start` loads a period into some of them."""
 
@@ -350,27 +367,19 @@ class CollaborativePeriods:
         detector = self.detector
         if detector.attention is not None:
             return detector.heads(detector.fuse(rsu_features, cav_features, sent, cav_mask))
-        changed = scatter_max_cells(fused_cells, cav_features, new_cells)
-        if len(changed):
-            flat_reduced = reduced_cells.view(-1, reduced_cells.shape[-1])
-            flat_fused = fused_cells.view(-1, fused_cells.shape[-1])
-            flat_reduced[changed] = detector.reduce_cells(flat_fused[changed])
+        _fuse_received(detector, fused_cells, reduced_cells, cav_features, new_cells)
         return detector.heads_on_reduced(reduced_cells.permute(0, 3, 1, 2))
 
     def _fuse_and_detect_incremental(self, new_cells: torch.Tensor) -> np.ndarray:
         """One step's fusion, heads, RSU confidence and L_det, recomputing only what the
         received cells ``new_cells`` [E, M, H, W] reach (`IncrementalHeads`). A map that
         received nothing keeps its heads, confidence and loss. Returns L_det after it [E]."""
-        changed = scatter_max_cells(self.fused_cells, self.cav_features, new_cells)
+        changed, values = _fuse_received(
+            self.detector, self.fused_cells, self.reduced_cells, self.cav_features, new_cells
+        )
         loss = self.det_loss.copy()
         if len(changed):
-            _, height, width, channels = self.fused_cells.shape
-            env = torch.div(changed, height * width, rounding_mode="floor")
-            row = torch.div(changed % (height * width), width, rounding_mode="floor")
-            col = changed % width
-            values = self.detector.reduce_cells(self.fused_cells.view(-1, channels)[changed])
-            self.reduced_cells[env, row, col] = values
-            maps = self.incremental.update(env, row, col, values)
+            maps = self.incremental.update(changed, values)
             head = self.incremental.head_output(maps)
             self.rsu_confidence[maps] = self.detector.confidence_from(head)
             targets = type(self.targets)(*(field[maps] for field in self.targets))
