@@ -49,7 +49,9 @@ def channel_substeps_per_s(config: SimConfig, batch: int, seconds: float) -> flo
     def work() -> int:
         state["h"] = advance_fading(state["h"], rho, rng)
         gain = alpha_lin * np.abs(state["h"]) ** 2
-        link_rates_bps(gain, rb_index, power_w, noise_w, channel.rb_bandwidth_hz)
+        link_rates_bps(
+            gain, rb_index, power_w, noise_w, channel.rb_bandwidth_hz, link=channel.link_model
+        )
         return batch
 
     return _rate(work, seconds)
@@ -75,6 +77,7 @@ def max_rate_decisions_per_s(
             power_levels_w=dbm_to_w(np.array(channel.power_levels_dbm)),
             noise_w=float(dbm_to_w(channel.noise_dbm)),
             rb_bandwidth_hz=channel.bandwidth_hz / num_rbs,
+            link=channel.link_model,
         )
         for _ in range(16)
     ]

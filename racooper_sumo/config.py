@@ -23,7 +23,7 @@ import tomllib
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 
 class ConfigError(ValueError):
@@ -103,12 +103,35 @@ class TimingConfig:
         return self.substep_ms / 1e3
 
 
+RATE_MODELS = ("nr_cqi", "truncated_shannon", "shannon")
+"""`ChannelConfig.rate_model` choices (`phy.link`)."""
+
+CQI_TABLES = ("256qam", "64qam")
+"""`ChannelConfig.cqi_table` choices: TS 38.214 Table 5.2.2.1-3 and Table 5.2.2.1-2."""
+
+
+class LinkModel(NamedTuple):
+    """The link abstraction's parameters (`ChannelConfig.link_model`, `phy.link`)."""
+
+    rate_model: str = "nr_cqi"
+    cqi_table: str = "256qam"
+    alpha: float = 0.4
+    sinr_min_db: float = -10.0
+    se_max_bps_hz: float = 2.0
+
+
 @dataclass(frozen=True)
 class ChannelConfig:
     """V2I channel of Table I (TR 36.885-style urban V2I link budget).
 
     ``noise_power_dbm`` is the paper's fixed -114 dBm; with ``noise_from_psd`` the noise is
     ``sigma^2 = N0 W_B`` from ``noise_psd_dbm_per_hz`` instead (the text's Eq. 12 reading).
+
+    ``rate_model`` is the link abstraction (`phy.link`): ``nr_cqi`` (default: SINR -> CQI ->
+    TS 38.214 spectral efficiency, ``cqi_table`` 256qam or 64qam), ``truncated_shannon``
+    (TR 36.942 A.2 with ``truncated_alpha``, ``truncated_sinr_min_db``,
+    ``truncated_se_max_bps_hz``; defaults its uplink values) or ``shannon`` (Eq. 12 as written,
+    uncapped: 20-27 bit/s/Hz at this link budget, which no radio reaches).
     """
 
     num_links: int = 4
@@ -128,8 +151,31 @@ class ChannelConfig:
     shadowing_std_db: float = 8.0
     shadowing_decorrelation_m: float = 50.0
     fading_mode: str = "doppler"
+    rate_model: str = "nr_cqi"
+    cqi_table: str = "256qam"
+    truncated_alpha: float = 0.4
+    truncated_sinr_min_db: float = -10.0
+    truncated_se_max_bps_hz: float = 2.0
 
     def __post_init__(self) -> None:
+        _require(
+            self.rate_model in RATE_MODELS,
+            f"channel.rate_model={self.rate_model!r}: unknown; known: {', '.join(RATE_MODELS)}",
+        )
+        _require(
+            self.cqi_table in CQI_TABLES,
+            f"channel.cqi_table={self.cqi_table!r}: unknown; known: {', '.join(CQI_TABLES)}",
+        )
+        _require(
+            0 < self.truncated_alpha <= 1,
+            f"channel.truncated_alpha={self.truncated_alpha} must be in (0, 1] "
+            "(TR 36.942 A.2's attenuation; 0.4 uplink, 0.6 downlink)",
+        )
+        _require(
+            self.truncated_se_max_bps_hz > 0,
+            f"channel.truncated_se_max_bps_hz={self.truncated_se_max_bps_hz} must be > 0 "
+            "(TR 36.942 A.2: 2.0 uplink, 4.4 downlink)",
+        )
         _require(self.num_links >= 1, f"channel.num_links={self.num_links} must be >= 1 (M CAVs)")
         _require(self.num_rbs >= 1, f"channel.num_rbs={self.num_rbs} must be >= 1 (K RBs)")
         _require(self.carrier_hz > 0, f"channel.carrier_hz={self.carrier_hz} must be > 0")
@@ -168,6 +214,17 @@ class ChannelConfig:
     def rb_bandwidth_hz(self) -> float:
         """W_B = B / K: bandwidth of one resource block [Hz]."""
         return self.bandwidth_hz / self.num_rbs
+
+    @property
+    def link_model(self) -> LinkModel:
+        """The link abstraction every rate goes through (`phy.rates.link_rates_bps`)."""
+        return LinkModel(
+            self.rate_model,
+            self.cqi_table,
+            self.truncated_alpha,
+            self.truncated_sinr_min_db,
+            self.truncated_se_max_bps_hz,
+        )
 
     @property
     def noise_dbm(self) -> float:

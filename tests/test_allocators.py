@@ -5,6 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
+from racooper_sumo.config import LinkModel
 from racooper_sumo.phy.rates import link_rates_bps
 from racooper_sumo.phy.units import dbm_to_w
 from racooper_sumo.rl.allocators import (
@@ -19,6 +20,8 @@ from racooper_sumo.rl.allocators import (
     coordinate_ascent,
     joint_actions,
 )
+
+SHANNON = LinkModel("shannon")  # Eq. (12) as written: these tests hold the SINR algebra
 
 POWERS_W = dbm_to_w(np.array([23.0, 10.5, -100.0]))
 NOISE_W = float(dbm_to_w(-114.0))
@@ -35,6 +38,7 @@ def _context(gain_lin, remaining=None, mask=None):
         power_levels_w=POWERS_W,
         noise_w=NOISE_W,
         rb_bandwidth_hz=RB_HZ,
+        link=SHANNON,
     )
 
 
@@ -151,12 +155,17 @@ def test_coordinate_ascent_finds_the_exhaustive_optimum_on_small_cases(num_links
         # Reference: every joint action through phy.rates (not the search's own scorer).
         rb_all, power_all = joint_actions(num_links, num_rbs, len(POWERS_W))
         best = (
-            link_rates_bps(gain_lin[None], rb_all, POWERS_W[power_all], NOISE_W, RB_HZ) @ weight
+            link_rates_bps(
+                gain_lin[None], rb_all, POWERS_W[power_all], NOISE_W, RB_HZ, link=SHANNON
+            )
+            @ weight
         ).max()
         rb, power = coordinate_ascent(
-            gain_lin, POWERS_W, NOISE_W, RB_HZ, weight, np.random.default_rng(seed)
+            gain_lin, POWERS_W, NOISE_W, RB_HZ, weight, np.random.default_rng(seed), link=SHANNON
         )
-        got = float(link_rates_bps(gain_lin, rb, POWERS_W[power], NOISE_W, RB_HZ) @ weight)
+        got = float(
+            link_rates_bps(gain_lin, rb, POWERS_W[power], NOISE_W, RB_HZ, link=SHANNON) @ weight
+        )
         exact += got >= best * (1 - 1e-6)
         worst = min(worst, got / best)
     assert exact >= 0.95 * draws

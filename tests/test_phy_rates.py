@@ -5,8 +5,11 @@ import itertools
 import numpy as np
 import pytest
 
+from racooper_sumo.config import LinkModel
 from racooper_sumo.phy.features import features_per_step, features_per_substep
 from racooper_sumo.phy.rates import link_rates_bps, received_sinr
+
+SHANNON = LinkModel("shannon")  # Eq. (12) as written: these tests hold the SINR algebra
 
 REL_TOL = 1e-12
 NOISE_W = 1e-13
@@ -36,7 +39,7 @@ def test_two_links_sharing_one_rb_by_hand():
     sinr_2 = 0.01 * 4e-11 / (0.2 * 1e-10 + 1e-13)  # 4e-13 / 2.01e-11
     assert sinr_1 == pytest.approx(40.0)
     np.testing.assert_allclose(sinr, [sinr_1, sinr_2], rtol=REL_TOL)
-    rate = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ)
+    rate = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ, link=SHANNON)
     np.testing.assert_allclose(
         rate, RB_BANDWIDTH_HZ * np.log2(1 + np.array([sinr_1, sinr_2])), rtol=REL_TOL
     )
@@ -59,7 +62,9 @@ def test_links_on_different_rbs_do_not_interfere():
 def test_silent_link_has_zero_rate_and_causes_no_interference():
     gain = np.array([[1e-10, 7e-11], [4e-11, 9e-11], [5e-10, 5e-10]])
     power_w = np.array([0.2, 0.01, 0.2])
-    rate = link_rates_bps(gain, np.array([0, -1, -1]), power_w, NOISE_W, RB_BANDWIDTH_HZ)
+    rate = link_rates_bps(
+        gain, np.array([0, -1, -1]), power_w, NOISE_W, RB_BANDWIDTH_HZ, link=SHANNON
+    )
     assert rate[1] == 0.0 and rate[2] == 0.0
     assert rate[0] == pytest.approx(RB_BANDWIDTH_HZ * np.log2(1 + 0.2 * 1e-10 / NOISE_W))
 
@@ -78,7 +83,7 @@ def test_batches_match_a_loop_over_elements():
             sinr_b[b], reference_sinr(gain[0, b], rb[b], power_w[b], NOISE_W), rtol=REL_TOL
         )
 
-    rate_tb = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ)
+    rate_tb = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ, link=SHANNON)
     assert rate_tb.shape == (num_substeps, batch, num_links)
     for t, b in itertools.product(range(num_substeps), range(batch)):
         expected = RB_BANDWIDTH_HZ * np.log2(
@@ -96,7 +101,7 @@ def test_exhaustive_allocations_broadcast_against_one_channel():
         list(itertools.product(range(num_rbs * len(levels_w)), repeat=num_links))
     )  # [1296, M]
     rb, power_w = choices // len(levels_w), levels_w[choices % len(levels_w)]
-    rate = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ)
+    rate = link_rates_bps(gain, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ, link=SHANNON)
     assert rate.shape == (1296, num_links)
     for c in rng.choice(1296, 20, replace=False):
         expected = RB_BANDWIDTH_HZ * np.log2(
@@ -105,7 +110,11 @@ def test_exhaustive_allocations_broadcast_against_one_channel():
         np.testing.assert_allclose(rate[c], expected, rtol=REL_TOL)
     # With time axes too: [Ts, 1, M, K] gains against [1296, M] choices.
     gain_t = rng.exponential(1e-10, (5, 1, num_links, num_rbs))
-    assert link_rates_bps(gain_t, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ).shape == (5, 1296, 4)
+    assert link_rates_bps(gain_t, rb, power_w, NOISE_W, RB_BANDWIDTH_HZ, link=SHANNON).shape == (
+        5,
+        1296,
+        4,
+    )
 
 
 def test_bad_inputs_raise_value_error():
@@ -120,7 +129,7 @@ def test_bad_inputs_raise_value_error():
     with pytest.raises(ValueError, match="noise_w > 0"):
         received_sinr(gain, np.array([0, 1, 1]), power_w, 0.0)
     with pytest.raises(ValueError, match="rb_bandwidth_hz > 0"):
-        link_rates_bps(gain, np.array([0, 1, 1]), power_w, NOISE_W, 0.0)
+        link_rates_bps(gain, np.array([0, 1, 1]), power_w, NOISE_W, 0.0, link=SHANNON)
 
 
 def test_features_per_substep_and_step():

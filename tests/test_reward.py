@@ -18,10 +18,14 @@ def detector():
     return BevDetector(config.perception, config.features).eval()
 
 
-def _step(detector, kind: str):
+def _step(detector, kind: str, rate_model: str = "nr_cqi"):
     # Every cell sendable (threshold 0): the untrained detector's confidences are small.
     reward = {"lambda_rate": 0.5, "lambda_det": 3.0, "kind": kind}
-    overrides = {"perception": {"sparse_confidence_threshold": 0.0}, "reward": reward}
+    overrides = {
+        "perception": {"sparse_confidence_threshold": 0.0},
+        "reward": reward,
+        "channel": {"rate_model": rate_model},
+    }
     periods, _ = _tiny_periods(detector, num_envs=2, overrides=overrides)
     value_before = periods.remaining_value().copy()
     initial_value = periods.initial_gain.sum(dim=(1, 2, 3)).numpy()
@@ -54,8 +58,21 @@ def test_value_rate_weights_each_link_by_what_it_has_left(detector):
     assert np.all(initial > 0)
 
 
-def test_normalised_reward_against_the_best_single_link_rates(detector):
-    result, _, _, loss0, gains, periods = _step(detector, "normalised")
+def _efficiency_by_hand(sinr: float, rate_model: str) -> float:
+    if rate_model == "shannon":
+        return float(np.log2(1 + sinr))
+    # TS 38.214 Table 5.2.2.1-3 at the 10% BLER thresholds of `phy.link`.
+    thresholds_db = [-5.46, -0.46, 4.54, 9.05, 11.54, 14.04, 15.54, 18.04, 20.04, 22.43,
+                     24.93, 25.43, 27.43, 30.43, 33.43]  # fmt: skip
+    efficiency = [0.0, 0.1523, 0.3770, 0.8770, 1.4766, 1.9141, 2.4063, 2.7305, 3.3223,
+                  3.9023, 4.5234, 5.1152, 5.5547, 6.2266, 6.9141, 7.4063]  # fmt: skip
+    sinr_db = 10 * np.log10(sinr) if sinr > 0 else -np.inf
+    return efficiency[sum(sinr_db >= t for t in thresholds_db)]
+
+
+@pytest.mark.parametrize("rate_model", ["nr_cqi", "shannon"])
+def test_normalised_reward_against_the_best_single_link_rates(detector, rate_model):
+    result, _, _, loss0, gains, periods = _step(detector, "normalised", rate_model)
     p_max = periods.power_levels_w.max()
     width = periods.config.channel.rb_bandwidth_hz
     best = np.zeros(2)
@@ -63,7 +80,8 @@ def test_normalised_reward_against_the_best_single_link_rates(detector):
         for ts in range(gains.shape[1]):
             for k in range(gains.shape[3]):
                 best[e] += max(
-                    width * np.log2(1 + p_max * gains[e, ts, m, k] / periods.noise_w)
+                    width
+                    * _efficiency_by_hand(p_max * gains[e, ts, m, k] / periods.noise_w, rate_model)
                     for m in range(4)
                 )
     best /= gains.shape[1]

@@ -1,4 +1,4 @@
-"""Uplink SINR and Shannon rate of M V2I links sharing K RBs at one RSU (paper Eq. 10-12).
+"""Uplink SINR and rate of M V2I links sharing K RBs at one RSU (paper Eq. 10-12).
 
 An RB choice is an integer per link, ``rb_index`` in [0, K) or ``NO_RB`` (-1) for a silent link.
 Every function broadcasts over leading batch axes (time, environments, candidate allocations),
@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from racooper_sumo.phy.link import LinkModel, spectral_efficiency
 
 #: ``rb_index`` value of a link that transmits on no RB (silent; causes no interference).
 NO_RB = -1
@@ -67,9 +69,13 @@ def link_rates_bps(
     power_w: ArrayLike,
     noise_w: ArrayLike,
     rb_bandwidth_hz: ArrayLike,
+    *,
+    link: LinkModel,
 ) -> NDArray[np.float64]:
-    """Shannon rate of each link [bit/s], ``R_m = W_B log2(1 + SINR_m)``, paper Eq. (12).
+    """Rate of each link [bit/s], ``R_m = W_B SE(SINR_m)``, paper Eq. (12).
 
+    ``SE`` is the link abstraction ``link`` (`phy.link.spectral_efficiency`; pass
+    ``ChannelConfig.link_model``): ``log2(1 + SINR)`` under ``shannon``, Eq. (12) as written.
     Each link uses at most one RB, so Eq. (12)'s sum over k has one term. Arguments as in
     ``received_sinr``; ``rb_bandwidth_hz`` is W_B = B / K [Hz], > 0, scalar or broadcastable.
 
@@ -83,7 +89,7 @@ def link_rates_bps(
             "pass ChannelConfig.rb_bandwidth_hz (B / K, e.g. 1.5e6)"
         )
     sinr = received_sinr(gain_lin, rb_index, power_w, noise_w)
-    return rb_bandwidth_hz * np.log2(1.0 + sinr)
+    return rb_bandwidth_hz * spectral_efficiency(sinr, link)
 
 
 def _check_inputs(

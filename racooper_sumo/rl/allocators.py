@@ -23,6 +23,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from racooper_sumo.config import LinkModel
+from racooper_sumo.phy.link import spectral_efficiency
 from racooper_sumo.phy.rates import link_rates_bps
 
 NO_RB = -1
@@ -55,6 +57,8 @@ class AllocationContext(NamedTuple):
     index [N, M]) to L_det (Eq. 16) after this step were each taken, with the step's true
     sub-step channel; ``inf`` where an action was not evaluated (see `CollaborativePeriods`).
     None where the environment offers none."""
+    link: LinkModel = LinkModel()
+    """The link abstraction every rate of the search goes through (`ChannelConfig.link_model`)."""
 
 
 class Allocation(NamedTuple):
@@ -125,6 +129,7 @@ def joint_rates_bps(context: AllocationContext) -> tuple[np.ndarray, np.ndarray,
         context.power_levels_w[power_index],
         context.noise_w,
         context.rb_bandwidth_hz,
+        link=context.link,
     )
     return rates_bps, rb_index, power_index
 
@@ -146,6 +151,8 @@ def coordinate_ascent(
     rng: np.random.Generator,
     restarts: int = SEARCH_RESTARTS,
     max_sweeps: int = 50,
+    *,
+    link: LinkModel,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Maximise sum_m weight_m R_m over every link's (RB, power) by coordinate ascent.
 
@@ -171,9 +178,9 @@ def coordinate_ascent(
     strength = weight[:, None] * gain_lin
     rb[1], power[1] = np.argmax(gain_lin, axis=1), low
     free = np.ones(num_rbs, dtype=bool)
-    for link in np.argsort(-strength.max(axis=1), kind="stable")[:num_rbs]:
-        k = int(np.argmax(np.where(free, strength[link], -np.inf)))
-        rb[1, link], power[1, link], free[k] = k, top, False
+    for i in np.argsort(-strength.max(axis=1), kind="stable")[:num_rbs]:
+        k = int(np.argmax(np.where(free, strength[i], -np.inf)))
+        rb[1, i], power[1, i], free[k] = k, top, False
     starts, choices = len(rb), len(choice_rb)
 
     # sum_m weight_m R_m (Eq. 11-12) of N joint actions [N, M] in O(N M): each RB's received
@@ -181,14 +188,14 @@ def coordinate_ascent(
     # power of every (link, power, RB) is looked up in one table.
     signal_table = (power_levels_w[None, :, None] * gain_lin[:, None, :]).ravel()
     link_offset = np.arange(num_links) * num_powers * num_rbs
-    rate_scale = rb_bandwidth_hz / np.log(2.0)
 
     def score(rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
         signal_w = signal_table[link_offset + power_index * num_rbs + rb_index]
         slot = (np.arange(len(rb_index)) * num_rbs)[:, None] + rb_index
         totals_w = np.bincount(slot.ravel(), signal_w.ravel(), minlength=len(rb_index) * num_rbs)
         interference_w = np.maximum(totals_w[slot] - signal_w, 0.0)
-        return np.log1p(signal_w / (interference_w + noise_w)) @ weight * rate_scale
+        sinr = signal_w / (interference_w + noise_w)
+        return spectral_efficiency(sinr, link) @ weight * rb_bandwidth_hz
 
     current = score(rb, power)
     others = np.arange(num_links)
@@ -196,20 +203,20 @@ def coordinate_ascent(
     live = np.arange(starts)  # starts not yet at a local optimum
     for _ in range(max_sweeps):
         moved = np.zeros(starts, dtype=bool)
-        for link in range(num_links):
+        for i in range(num_links):
             r, p = rb[live], power[live]
-            # Each (RB, power) of this link, alone, and evicting: the other links on that RB
+            # Each (RB, power) of link i, alone, and evicting: the other links on that RB
             # at minimum power (an RB changes hands in one move).
             trial_rb = np.repeat(r[:, None, :], 2 * choices, axis=1)
             trial_power = np.repeat(p[:, None, :], 2 * choices, axis=1)
-            trial_rb[:, :, link], trial_power[:, :, link] = plain
+            trial_rb[:, :, i], trial_power[:, :, i] = plain
             evicted = trial_rb[:, choices:] == choice_rb[None, :, None]
-            evicted[:, :, link] = False
+            evicted[:, :, i] = False
             trial_power[:, choices:][evicted] = low
-            # And this link trading RBs with each other link (powers kept).
+            # And link i trading RBs with each other link (powers kept).
             swap_rb = np.repeat(r[:, None, :], num_links, axis=1)
-            swap_rb[:, :, link] = r
-            swap_rb[:, others, others] = r[:, link, None]
+            swap_rb[:, :, i] = r
+            swap_rb[:, others, others] = r[:, i, None]
             trial_rb = np.concatenate([trial_rb, swap_rb], axis=1)
             trial_power = np.concatenate(
                 [trial_power, np.repeat(p[:, None, :], num_links, axis=1)], axis=1
@@ -253,6 +260,7 @@ def _search(context: AllocationContext, weight: np.ndarray, rng: np.random.Gener
             context.power_levels_w[power_index],
             context.noise_w,
             context.rb_bandwidth_hz,
+            link=context.link,
         )
         best = int(np.argmax(rates_bps @ weight[active]))
         rb, power = rb_index[best], power_index[best]
@@ -264,6 +272,7 @@ def _search(context: AllocationContext, weight: np.ndarray, rng: np.random.Gener
             context.rb_bandwidth_hz,
             weight[active],
             rng,
+            link=context.link,
         )
     rb_out[active], power_out[active] = rb, power
     return Allocation(rb_out, power_out)

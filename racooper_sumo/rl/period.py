@@ -35,6 +35,7 @@ from racooper_sumo.perception.selection import (
     sparse_confidence,
 )
 from racooper_sumo.phy.features import features_per_step
+from racooper_sumo.phy.link import spectral_efficiency
 from racooper_sumo.phy.rates import link_rates_bps
 from racooper_sumo.rl.allocators import AllocationContext
 
@@ -147,6 +148,7 @@ class CollaborativePeriods:
         self.power_levels_w = np.asarray(power_levels_w, dtype=np.float64)
         self.noise_w = float(noise_w)
         timing, channel = config.timing, config.channel
+        self.link = channel.link_model
         self.steps = timing.steps_per_period
         self.substeps = timing.substeps_per_step
         self.num_links = channel.num_links
@@ -281,6 +283,7 @@ class CollaborativePeriods:
                     step_index=step,
                     num_steps=self.steps,
                     det_loss_after=functools.partial(self.det_loss_after, env),
+                    link=self.link,
                 )
             )
         return contexts
@@ -308,6 +311,7 @@ class CollaborativePeriods:
             self.power_levels_w[power_index][:, None],
             self.noise_w,
             self.config.channel.rb_bandwidth_hz,
+            link=self.link,
         )  # [N, Ts, M]
         budget = np.floor(self._capacity(rates, axis=1) + self.carry[env])
         state = self.selection
@@ -420,7 +424,8 @@ class CollaborativePeriods:
         # normalised: the rate against the step's best single-link rate on every RB.
         present = self.cav_mask.numpy()[:, None, :, None]
         snr = self.power_levels_w.max() * gains * present / self.noise_w  # [E, Ts, M, K]
-        best = self.config.channel.rb_bandwidth_hz * np.log2(1.0 + snr).max(axis=2).sum(-1)
+        efficiency = spectral_efficiency(snr, self.link)
+        best = self.config.channel.rb_bandwidth_hz * efficiency.max(axis=2).sum(-1)
         rate_max = best.mean(axis=-1)  # [E]
         rate_term = np.divide(rate_mbps * 1e6, rate_max, out=np.zeros_like(rate_max),
                               where=rate_max > 0)  # fmt: skip
@@ -458,6 +463,7 @@ class CollaborativePeriods:
             self.power_levels_w[power_index][:, None],
             self.noise_w,
             self.config.channel.rb_bandwidth_hz,
+            link=self.link,
         )  # [E, Ts, M]
         features = self.config.features
         capacity = self._capacity(rates, axis=1)
