@@ -103,6 +103,9 @@ class TimingConfig:
         return self.substep_ms / 1e3
 
 
+VEHICLE_TYPE_SETS = ("v2x_sim", "tr37885")
+"""`TrafficConfig.vehicle_types` choices (bodies in `mobility.VEHICLE_TYPE_SETS`)."""
+
 RATE_MODELS = ("nr_cqi", "truncated_shannon", "shannon")
 """`ChannelConfig.rate_model` choices (`phy.link`)."""
 
@@ -320,7 +323,10 @@ class TrafficConfig:
     at most 424 s at 25 km/h, 389 s at 15, 387 s at 10 and 513 s at 5 km/h; 450 s scaled so
     covers every case (1006 s at 5 km/h). The earlier 60 s left the grid at about half its
     steady count. ``cav_penetration`` is the share of vehicles that are connected and
-    ``cav_rule`` how the M link slots are filled (`mobility.CavSlots`). ``sumo_step_ms`` is
+    ``cav_rule`` how the M link slots are filled (`mobility.CavSlots`). ``vehicle_types`` picks
+    the vehicles' bodies (`mobility.VEHICLE_TYPE_SETS`: ``v2x_sim``, or ``tr37885``, 3GPP
+    TR 37.885's passenger 5 x 2 x 1.6 m and bus/truck 13 x 2.6 x 3 m), ``truck_share`` and
+    ``bus_share`` how many of them are tall (the rest are cars). ``sumo_step_ms`` is
     SUMO's step length: 0 runs one step per period; a divisor of every period compared (the
     period sweep uses 10 ms) lets scenes be taken at the same simulated times whatever the
     period.
@@ -336,6 +342,7 @@ class TrafficConfig:
     cav_range_m: float = 100.0
     cav_penetration: float = 0.15
     cav_rule: str = "connected"
+    vehicle_types: str = "v2x_sim"
     sumo_step_ms: int = 0
     rsu_junction: str = ""
     """Id of the junction the RSU stands at; "" for the one with most incoming edges."""
@@ -374,6 +381,11 @@ class TrafficConfig:
             "(the share of vehicles that are connected)",
         )
         _require(
+            self.vehicle_types in VEHICLE_TYPE_SETS,
+            f"traffic.vehicle_types={self.vehicle_types!r}: unknown; known: "
+            f"{', '.join(VEHICLE_TYPE_SETS)}",
+        )
+        _require(
             self.cav_rule in ("connected", "nearest"),
             f"traffic.cav_rule={self.cav_rule!r} must be 'connected' or 'nearest'",
         )
@@ -396,6 +408,11 @@ class PerceptionConfig:
     RSU frame (world axes, origin at the junction centre, z above the ground). Points are
     voxelised at ``voxel_xy_m`` x ``voxel_z_m`` over [z_min_m, z_max_m]; the encoder reduces the
     voxel grid to the fusion map of ``FeatureConfig.grid_cells_x`` x ``grid_cells_y`` cells.
+
+    The RSU's LiDAR stands on a pole ``rsu_lidar_offset_m`` (x, y) [m] from the junction centre
+    (world axes; (0, 0): the centre itself), ``rsu_lidar_height_m`` above the ground; the grid
+    is centred on it (the RSU frame is the sensor's pose on the ground, as in a V2X-Sim or
+    DAIR-V2X infrastructure frame). The channel's RSU antenna stays at the junction centre.
     """
 
     grid_half_extent_m: float = 32.0
@@ -404,6 +421,7 @@ class PerceptionConfig:
     voxel_xy_m: float = 0.5
     voxel_z_m: float = 0.5
     rsu_lidar_height_m: float = 2.2
+    rsu_lidar_offset_m: tuple[float, ...] = (0.0, 0.0)
     cav_lidar_mount_m: float = 0.3
     lidar_beams: int = 32
     lidar_upper_fov_deg: float = 10.0
@@ -436,6 +454,11 @@ class PerceptionConfig:
             _require(
                 getattr(self, name) > 0, f"perception.{name}={getattr(self, name)} must be > 0"
             )
+        _require(
+            len(self.rsu_lidar_offset_m) == 2,
+            f"perception.rsu_lidar_offset_m={list(self.rsu_lidar_offset_m)} must be [x, y] in "
+            "metres from the junction centre",
+        )
         cells = 2 * self.grid_half_extent_m / self.voxel_xy_m
         _require(
             abs(cells - round(cells)) < 1e-9,

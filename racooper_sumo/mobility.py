@@ -38,12 +38,30 @@ class VehicleTypeSpec(NamedTuple):
     vclass: str
 
 
-VEHICLE_TYPES = {
-    "car": VehicleTypeSpec(4.5, 1.8, 1.5, "passenger"),
-    "truck": VehicleTypeSpec(8.0, 2.5, 3.5, "truck"),
-    "bus": VehicleTypeSpec(12.0, 2.55, 3.2, "bus"),
+VEHICLE_TYPE_SETS = {
+    "v2x_sim": {
+        "car": VehicleTypeSpec(4.5, 1.8, 1.5, "passenger"),
+        "truck": VehicleTypeSpec(8.0, 2.5, 3.5, "truck"),
+        "bus": VehicleTypeSpec(12.0, 2.55, 3.2, "bus"),
+    },
+    "tr37885": {
+        "car": VehicleTypeSpec(5.0, 2.0, 1.6, "passenger"),
+        "truck": VehicleTypeSpec(13.0, 2.6, 3.0, "truck"),
+        "bus": VehicleTypeSpec(13.0, 2.6, 3.0, "bus"),
+    },
 }
-"""The vehicle types of the generated traffic (V2X-Sim/CARLA-like sizes)."""
+"""Bodies [m] of the generated traffic's types, per `TrafficConfig.vehicle_types`: ``v2x_sim``
+(V2X-Sim/CARLA-like sizes) or ``tr37885`` (3GPP TR 37.885 Table 6.1.1-1's vehicle types:
+passenger vehicle 5 x 2 x 1.6 m, bus/truck 13 x 2.6 x 3 m)."""
+
+VEHICLE_TYPES = VEHICLE_TYPE_SETS["v2x_sim"]
+"""The default set (``traffic.vehicle_types = "v2x_sim"``)."""
+
+
+def vehicle_types(traffic: TrafficConfig) -> dict[str, VehicleTypeSpec]:
+    """The vehicle types of ``traffic`` (`VEHICLE_TYPE_SETS`)."""
+    return VEHICLE_TYPE_SETS[traffic.vehicle_types]
+
 
 SPEED_FACTOR = "normc(0.9,0.1,0.5,1.0)"
 """Per-vehicle factor on the speed cap: normal, mean 0.9, sd 0.1, clipped to [0.5, 1.0]."""
@@ -282,8 +300,9 @@ def write_routes(
     cap_mps = f"{traffic.max_speed_mps:.6f}"
     root = ET.Element("routes")
     distribution = ET.SubElement(root, "vTypeDistribution", id="mixed")
+    types = vehicle_types(traffic)
     for name, vtype_share in _vtype_shares(traffic).items():
-        spec = VEHICLE_TYPES[name]
+        spec = types[name]
         ET.SubElement(
             distribution,
             "vType",

@@ -238,7 +238,11 @@ def load_detector(
     """The detector in eval mode; default: the weights shipped in the package.
 
     When ``perception``/``features`` are given they must match what the weights were trained
-    with in every field that changes the network's shape or input (grid, voxels, channels).
+    with in every field that changes the network's shape or input (voxels, z range, channels,
+    positions per cell, fusion, head width) and in the cell size [m] (grid width over cells).
+    The grid's extent may differ: the network is fully convolutional and its box targets are
+    relative to their cell, so weights trained on one extent run on a wider or narrower grid
+    of the same resolution (objects far from every sensor get fewer points, as they should).
     """
     path = Path(path) if path is not None else DEFAULT_WEIGHTS
     if not path.is_file():
@@ -249,7 +253,7 @@ def load_detector(
         checkpoint = safe_torch_load(path)
         trained_perception = PerceptionConfig(**checkpoint["perception"])
         trained_features = FeatureConfig(**checkpoint["features"])
-        model = BevDetector(perception or trained_perception, trained_features)
+        model = BevDetector(perception or trained_perception, features or trained_features)
     except Exception as exc:  # unpickling, zip, EOF, key, type and shape errors alike
         raise _weights_error(
             path,
@@ -257,15 +261,7 @@ def load_detector(
             "written by "
             "`racooper-sumo perception train`",
         ) from None
-    shape_fields = (
-        "grid_half_extent_m",
-        "z_min_m",
-        "z_max_m",
-        "voxel_xy_m",
-        "voxel_z_m",
-        "fusion",
-        "head_channels",
-    )
+    shape_fields = ("z_min_m", "z_max_m", "voxel_xy_m", "voxel_z_m", "fusion", "head_channels")
     if perception is not None:
         for name in shape_fields:
             if getattr(perception, name) != getattr(trained_perception, name):
@@ -275,13 +271,24 @@ def load_detector(
                     f"configured {getattr(perception, name)!r}; retrain or use the trained value",
                 )
     if features is not None:
-        for name in ("grid_cells_x", "grid_cells_y", "channels", "positions_per_cell"):
+        for name in ("channels", "positions_per_cell"):
             if getattr(features, name) != getattr(trained_features, name):
                 raise _weights_error(
                     path,
                     f"trained with features.{name}={getattr(trained_features, name)}, "
                     f"configured {getattr(features, name)}; retrain or use the trained value",
                 )
+    if perception is not None and features is not None:
+        trained_cell_m = 2 * trained_perception.grid_half_extent_m / trained_features.grid_cells_x
+        cell_m = 2 * perception.grid_half_extent_m / features.grid_cells_x
+        if abs(cell_m - trained_cell_m) > 1e-9:
+            raise _weights_error(
+                path,
+                f"trained on {trained_cell_m:g} m cells (perception.grid_half_extent_m="
+                f"{trained_perception.grid_half_extent_m:g}, features.grid_cells_x="
+                f"{trained_features.grid_cells_x}), configured {cell_m:g} m cells; keep "
+                f"2 x grid_half_extent_m / grid_cells_x = {trained_cell_m:g} m or retrain",
+            )
     try:
         model.load_state_dict(checkpoint["state_dict"])
     except (KeyError, RuntimeError) as exc:

@@ -1,8 +1,9 @@
 """Perceive a SUMO snapshot: one ray-cast LiDAR scan per agent (RSU, CAV slots) and ground truth.
 
 The scene is the snapshot's vehicles as oriented boxes standing on the ground (bottom z = 0,
-heights from SUMO) and the scenario's buildings as prisms. The RSU's LiDAR stands on a pole at the
-RSU position, ``perception.rsu_lidar_height_m`` above the ground, facing world +x (yaw 0); each
+heights from SUMO) and the scenario's buildings as prisms. The RSU's LiDAR stands on a pole
+``perception.rsu_lidar_offset_m`` from the RSU junction's centre, ``perception.rsu_lidar_height_m``
+above the ground, facing world +x (yaw 0); each
 present CAV's LiDAR sits on its roof centre, ``perception.cav_lidar_mount_m`` above its height,
 facing its heading, and does not see its own box. Points are V2X-Sim ``.pcd.bin`` rows (x, y, z,
 intensity, ring, float32) in each sensor's frame (lidar.py).
@@ -165,8 +166,13 @@ class SceneSensors:
         self.perception = perception
         self.spec = lidar_spec(perception)
         self.prisms = prisms_from_scenario(scenario)
-        rsu_x_m, rsu_y_m = scenario.rsu_xy_m
-        self.rsu_pose = (float(rsu_x_m), float(rsu_y_m), float(perception.rsu_lidar_height_m), 0.0)
+        offset_x_m, offset_y_m = perception.rsu_lidar_offset_m
+        self.rsu_pose = (
+            float(scenario.rsu_xy_m[0] + offset_x_m),
+            float(scenario.rsu_xy_m[1] + offset_y_m),
+            float(perception.rsu_lidar_height_m),
+            0.0,
+        )
 
     def perceive(
         self, snapshot: VehicleSnapshot, selection: CavSelection, rng: np.random.Generator

@@ -14,9 +14,9 @@ import numpy as np
 
 from racooper_sumo.config import ChannelConfig
 from racooper_sumo.perception.detector import load_error_reason
+from racooper_sumo.rl.agent import HPPOAgent, HPPOAllocator
 from racooper_sumo.rl.allocators import NO_RB, Allocation, AllocationContext, Allocator
 from racooper_sumo.rl.env import OBS_BOUND, OBSERVATION_LAYOUT, VALUE_SCALE
-from racooper_sumo.rl.hppo import HPPOAgent, HPPOAllocator
 from racooper_sumo.rl.period import observation
 from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY
 

@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from racooper_sumo.config import SimConfig
+from racooper_sumo.rl.agent import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset
 from racooper_sumo.rl.env import BatchedRACooperEnv
-from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset, train_hppo
+from racooper_sumo.rl.ppo import train_hppo
 
 PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
 DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
@@ -77,7 +78,7 @@ def train_racooper(
     log: Callable[[str], None] = print,
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
-    ``hppo`` defaults to the shipped policy's preset (`rl.hppo.DEFAULT_PRESET`)."""
+    ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`)."""
     from torch.utils.tensorboard import SummaryWriter
 
     from racooper_sumo.rl.policies import spec_record
