@@ -1,0 +1,182 @@
+"""What several commands parse alike: the one-line-error parser, argument types, the
+simulation and ``--data`` options, and the configuration they set."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from racooper_sumo.config import SimConfig, load_config, with_overrides
+from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
+
+
+class UsageError(Exception):
+    """Wrong command-line usage; the message is the one line the user sees."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, not argparse's usage block
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def int_at_least(low: int) -> Callable[[str], int]:
+    """An argparse type: a whole number >= ``low``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value} must be >= {low}")
+        return value
+
+    return parse
+
+
+positive_int = int_at_least(1)
+whole_number = int_at_least(0)
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--net",
+        type=Path,
+        default=BUNDLED_NET,
+        help="SUMO .net.xml, any net with a junction (default: the bundled four-way "
+        "intersection); the RSU stands at the junction with most incoming edges",
+    )
+    parser.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
+    parser.add_argument(
+        "--density", type=finite_float, help="traffic demand per approach [veh/h] (default 600)"
+    )
+    parser.add_argument(
+        "--speed",
+        type=finite_float,
+        help="maximum vehicle speed [km/h], > 0 (Table I: up to 25; default 25)",
+    )
+    parser.add_argument(
+        "--bandwidth-mhz", type=finite_float, help="total bandwidth B [MHz] (default 3)"
+    )
+    parser.add_argument(
+        "--period-ms", type=positive_int, help="perception period [ms] (default 200)"
+    )
+    parser.add_argument(
+        "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
+    )
+    parser.add_argument(
+        "--seed", type=whole_number, help="seed of every random stream, >= 0 (default 0)"
+    )
+    add_rsu_junction(parser)
+
+
+def add_rsu_junction(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--rsu-junction",
+        metavar="ID",
+        help="junction the RSU stands at (default: the one with most incoming edges; "
+        "`scenario info` lists them)",
+    )
+
+
+def sim_config(args: argparse.Namespace) -> SimConfig:
+    config = load_config(args.config)
+    overrides: dict[str, Any] = {}
+    if args.density is not None:
+        overrides.setdefault("traffic", {})["density_veh_per_h"] = args.density
+    if args.speed is not None:
+        overrides.setdefault("traffic", {})["max_speed_kmh"] = args.speed
+    if args.bandwidth_mhz is not None:
+        overrides.setdefault("channel", {})["bandwidth_hz"] = args.bandwidth_mhz * 1e6
+    if args.fading is not None:
+        overrides.setdefault("channel", {})["fading_mode"] = args.fading
+    if args.period_ms is not None:
+        overrides.setdefault("timing", {})["period_ms"] = args.period_ms
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.rsu_junction is not None:
+        overrides.setdefault("traffic", {})["rsu_junction"] = args.rsu_junction
+    if getattr(args, "reward", None) is not None:
+        overrides.setdefault("reward", {})["kind"] = args.reward
+    return with_overrides(config, overrides)
+
+
+def check_net(path: Path, rsu_junction: str | None = None) -> None:
+    """Read the net now (a fraction of a second) so a bad one, or a junction it lacks, is
+    refused before anything runs."""
+    from racooper_sumo.scenario import load_scenario
+
+    if not path.is_file():
+        raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
+    load_scenario(path, rsu_junction=rsu_junction or None)
+
+
+DATA_SPLITS = ("test", "val", "train", "all")
+"""``--split`` choices (`racooper_sumo.recorded.SPLITS`, not imported here: it loads torch)."""
+
+
+DATA_DEFAULTS = {"split": "test", "val_frames": 15, "test_frames": 300}
+"""Defaults of the ``--data`` options, as `train` splits (Table II: 15 validation, 300 test)."""
+
+
+def add_data_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--data ROOT --split ...``: evaluate on a recording's or V2X-Sim copy's frames."""
+    parser.add_argument(
+        "--data",
+        type=Path,
+        help="recording / V2X-Sim 2.0 root: evaluate on its frames (one period each) instead "
+        "of live SUMO",
+    )
+    parser.add_argument(
+        "--split",
+        choices=DATA_SPLITS,
+        help="frames of --data: the train/val/test split by scene that `train` uses, or all "
+        "(default test)",
+    )
+    parser.add_argument(
+        "--val-frames", type=positive_int, help="validation frames of the split (15)"
+    )
+    parser.add_argument("--test-frames", type=positive_int, help="test frames of the split (300)")
+
+
+def resolve_data_arguments(args: argparse.Namespace) -> None:
+    """Fill the ``--data`` options' defaults, or refuse them without ``--data``."""
+    for name, default in DATA_DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
+        elif args.data is None:
+            flag = "--" + name.replace("_", "-")
+            raise UsageError(f"{flag} chooses frames of --data ROOT; pass --data or drop {flag}")
+
+
+def load_split(args: argparse.Namespace, config: SimConfig):
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.perception.detector import load_samples, split_by_scene
+
+    dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
+    split = split_by_scene(dataset, val_frames=args.val_frames, test_frames=args.test_frames)
+    for option, asked, got in (
+        ("--val-frames", args.val_frames, len(split.val)),
+        ("--test-frames", args.test_frames, len(split.test)),
+    ):
+        if got != asked:
+            print(
+                f"racooper-sumo: note: {option} {asked}: the split by whole scenes of "
+                f"{args.data} ({len(dataset)} frames) gives {got}",
+                file=sys.stderr,
+            )
+    return dataset, split, load_samples

@@ -1,0 +1,294 @@
+"""``experiment NAME``: one of the paper's sweeps, the regime, the convergence plot or the
+report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from racooper_sumo.cli.arguments import (
+    UsageError,
+    add_data_arguments,
+    add_rsu_junction,
+    check_net,
+    positive_int,
+    resolve_data_arguments,
+)
+from racooper_sumo.cli.output import OutputFolder
+from racooper_sumo.config import load_config, with_overrides
+from racooper_sumo.scenario import BUNDLED_NET
+
+
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    check_net(args.net, args.rsu_junction)
+    if args.name == "report":
+        return _run_experiment(args)
+    with OutputFolder(args.out):
+        return _run_experiment(args)
+
+
+def _run_experiment(args: argparse.Namespace) -> int:
+    from racooper_sumo import experiments as ex
+    from racooper_sumo.io import write_csv_atomic
+
+    out = args.out
+    resolve_data_arguments(args)
+    data = _experiment_data(args)
+    if args.name == "convergence":
+        logs = args.log_dir or [Path("runs/hppo")]
+        png = ex.plot_convergence([d / "validation.csv" for d in logs], out)
+        print(f"wrote {png} and {out / 'convergence.csv'}")
+        return 0
+    if args.name == "report":
+        print(ex.markdown_tables(out), end="")
+        return 0
+    if args.name == "regime":
+        return _experiment_regime(args, out)
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    policies = _named_policies(args.policy or [])
+    methods += [name for name in policies if name not in methods]
+    reference = args.reference or "racooper"
+    if args.reference is not None and args.reference not in methods:
+        raise UsageError(
+            f"--reference {args.reference}: not among the methods ({', '.join(methods)}); "
+            "pass one of them, or add it to --methods or as --policy NAME=FILE"
+        )
+    if args.name in ("case_study", "all"):
+        config = load_config(None)
+        if args.rsu_junction:
+            config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
+        if args.quick:
+            warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
+            config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+        for png in ex.case_study(config, args.net, out, methods):
+            print(f"wrote {png}")
+        if args.name == "case_study":
+            return 0
+    available = ex.experiments(args.quick)
+    names = list(available) if args.name == "all" else [args.name]
+    seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
+    episodes = args.episodes if args.episodes else (3 if args.quick else 60)
+    for name in names:
+        experiment = _chosen_points(available[name], args.x)
+        if args.rsu_junction:
+            experiment = experiment._replace(
+                points=[
+                    point._replace(overrides=_with_rsu_junction(point.overrides, args.rsu_junction))
+                    for point in experiment.points
+                ]
+            )
+        if data is not None:
+            experiment = ex.on_data(experiment, data)
+            name = experiment.name
+        path = ex.run_sweep(
+            experiment,
+            out,
+            seeds,
+            episodes,
+            methods,
+            args.net,
+            workers=args.workers,
+            backend=args.backend,
+            quick_warmup=args.quick,
+            data=data,
+            policies=policies,
+        )
+        table = ex.confidence_table(path)
+        write_csv_atomic(table, out / f"{name}_summary.csv")
+        paired = ex.paired_table(path, reference)
+        write_csv_atomic(paired, out / f"{name}_paired.csv")
+        if not paired.empty:
+            ex.plot_forest(paired, out / f"{name}_forest.png", experiment.description)
+            if paired["x"].nunique() > 1:
+                ex.plot_paired(experiment, paired, out / f"{name}_paired.png")
+        png = ex.plot_sweep(experiment, table, out / f"{name}.png")
+        shown = ["x", "method", "seeds", *[m for m in experiment.metrics if m in table]]
+        print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(f"wrote {path}, {out / f'{name}_summary.csv'}, {out / f'{name}_paired.csv'}, {png}")
+    return 0
+
+
+def _chosen_points(experiment, chosen: str | None):
+    """``experiment`` with only the points whose x is in ``--x A,B`` (all without it)."""
+    if chosen is None:
+        return experiment
+    known = {_point_key(point.x): point for point in experiment.points}
+    keys = []
+    for value in (value.strip() for value in chosen.split(",")):
+        if not value:
+            continue
+        if _point_key(value) not in known:
+            raise UsageError(
+                f"--x {value}: not a point of experiment {experiment.name}; its points: "
+                f"{', '.join(str(point.x) for point in experiment.points)}"
+            )
+        keys.append(_point_key(value))
+    return experiment._replace(points=[known[key] for key in dict.fromkeys(keys)])
+
+
+def _point_key(x: object) -> float | str:
+    """A sweep point's x as --x compares it: a number by value (2.5 = 2.50), else its text."""
+    try:
+        return float(x)
+    except ValueError:
+        return str(x)
+
+
+def _named_policies(items: list[str]) -> dict[str, str]:
+    """``--policy NAME=FILE`` options as {name: file}: each an HPPO policy run as method NAME."""
+    from racooper_sumo.rl.allocators import BASELINES
+    from racooper_sumo.rl.evaluate import BOUNDS
+    from racooper_sumo.rl.policies import FlatPPOAllocator, RACooperAllocator, load_hppo_policy
+
+    reserved = {*BASELINES, *BOUNDS, RACooperAllocator.name, FlatPPOAllocator.name}
+    policies: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not path:
+            raise UsageError(f"--policy {item!r}: expected NAME=FILE, e.g. --policy set=set.pt")
+        if name in reserved or name in policies:
+            raise UsageError(
+                f"--policy {item!r}: the name {name} is taken; choose another method name"
+            )
+        if not Path(path).is_file():
+            raise UsageError(f"--policy {item!r}: {path} not found; pass an HPPO policy file")
+        try:
+            load_hppo_policy(Path(path))
+        except ValueError as exc:
+            raise UsageError(f"--policy {item!r}: {exc}") from None
+        policies[name] = path
+    return policies
+
+
+def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
+    """`experiment regime`: the delivery regime's tables (CSV), figure (PNG) and summary."""
+    from racooper_sumo import experiments as ex
+    from racooper_sumo import regime
+    from racooper_sumo.io import write_csv_atomic, write_text_atomic
+
+    if args.data is not None:
+        raise ValueError(
+            "experiment regime --data: the regime is measured on live scenes; drop --data "
+            "(run --data evaluates the methods on recorded frames)"
+        )
+    config = load_config(args.config)
+    if args.rsu_junction:
+        config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
+    if args.weights is not None and not Path(args.weights).is_file():
+        raise ValueError(f"--weights {args.weights}: not found; pass an existing detector file")
+    seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
+    episodes = args.episodes if args.episodes else (3 if args.quick else 60)
+    if args.quick:
+        warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
+        config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+    tables = regime.run_regime(config, args.net, args.weights, seeds, episodes, args.workers)
+    for name, table in tables.items():
+        write_csv_atomic(table, out / f"regime_{name}.csv")
+    png = regime.plot_regime(tables, out / "regime.png")
+    lines = regime.summary_lines(tables)
+    summary = write_text_atomic("\n".join(lines) + "\n", out / "regime_summary.txt")
+    print("\n".join(lines))
+    print(f"wrote {png}, {summary} and regime_*.csv in {out}")
+    return 0
+
+
+def _with_rsu_junction(overrides: dict, junction: str) -> dict:
+    traffic = {**overrides.get("traffic", {}), "rsu_junction": junction}
+    return {**overrides, "traffic": traffic}
+
+
+def _experiment_data(args: argparse.Namespace):
+    """`experiments.DataFrames` of ``experiment --data``, None for a live sweep."""
+    from racooper_sumo import experiments as ex
+
+    if args.data is None:
+        return None
+    if args.name not in ex.DATA_EXPERIMENTS:
+        raise UsageError(
+            f"experiment {args.name} cannot run on recorded frames; with --data: "
+            f"{', '.join(ex.DATA_EXPERIMENTS)}"
+        )
+    if not args.data.is_dir():
+        raise UsageError(
+            f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
+            "V2X-Sim 2.0 copy"
+        )
+    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.recorded import split_frames
+
+    # Refuse a bad root or split here, in one line, before any worker starts.
+    split_frames(V2XSimDataset(args.data), args.split, args.val_frames, args.test_frames)
+    frames = args.episodes if args.episodes else (3 if args.quick else None)
+    return ex.DataFrames(str(args.data), args.split, args.val_frames, args.test_frames, frames)
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    """Add ``experiment`` to the subcommands."""
+    experiment = commands.add_parser("experiment", help="run one of the paper's experiments")
+    experiment.add_argument(
+        "name",
+        choices=(
+            "convergence",
+            "ap",
+            "bandwidth",
+            "period",
+            "case_study",
+            "density",
+            "speed",
+            "fading",
+            "low_bandwidth",
+            "regime",
+            "all",
+            "report",
+        ),
+    )
+    experiment.add_argument(
+        "--config", type=Path, help="TOML file overriding configuration fields (regime only)"
+    )
+    experiment.add_argument(
+        "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
+    )
+    experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    add_rsu_junction(experiment)
+    experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
+    experiment.add_argument("--seeds", type=positive_int, help="seeds per point (default 3)")
+    experiment.add_argument(
+        "--episodes",
+        type=positive_int,
+        help="periods per point and seed (default 60; with --data: the first N frames, default "
+        "all)",
+    )
+    experiment.add_argument(
+        "--methods",
+        default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
+        "all_features",
+        help="methods (those without trained weights are skipped)",
+    )
+    experiment.add_argument(
+        "--x",
+        metavar="A,B",
+        help="run only these points of the sweep, e.g. bandwidth --x 2.5,3.5 or period --x 100",
+    )
+    experiment.add_argument(
+        "--policy",
+        action="append",
+        metavar="NAME=FILE",
+        help="also run the HPPO policy FILE as method NAME (repeatable)",
+    )
+    experiment.add_argument(
+        "--reference",
+        help="method the paired tables and the forest plot subtract the others from "
+        "(default racooper)",
+    )
+    experiment.add_argument("--workers", type=positive_int, default=2, help="processes (2)")
+    experiment.add_argument("--backend", choices=("local", "ray"), default="local")
+    experiment.add_argument("--out", type=Path, default=Path("results/experiments"))
+    experiment.add_argument(
+        "--log-dir",
+        type=Path,
+        action="append",
+        help="training log folder for convergence, repeatable (default runs/hppo)",
+    )
+    add_data_arguments(experiment)
+    experiment.set_defaults(func=_cmd_experiment)

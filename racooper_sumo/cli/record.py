@@ -1,0 +1,58 @@
+"""``record``: SUMO periods with synthetic LiDAR, written in the V2X-Sim 2.0 layout."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from racooper_sumo.cli.arguments import add_sim_arguments, check_net, positive_int, sim_config
+from racooper_sumo.cli.output import OutputFolder
+
+
+def _cmd_record(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from racooper_sumo.perception.datasets import record
+
+    config = sim_config(args)
+    check_net(args.net, config.traffic.rsu_junction)
+    OutputFolder(args.out, lock=False).probe()
+    if args.out.is_dir() and any(args.out.iterdir()):
+        raise ValueError(f"--out {args.out}: exists and is not empty; pass a new folder")
+    with tqdm(total=args.frames, desc="frames", unit="frame", disable=None, file=sys.stderr) as bar:
+
+        def progress(state) -> None:
+            bar.update(state.frames_done - bar.n)
+
+        out = record(
+            config,
+            args.net,
+            args.frames,
+            args.out,
+            scene_frames=args.scene_frames,
+            progress=progress,
+            points=args.points,
+        )
+    print(f"wrote {args.frames} frames to {out}")
+    return 0
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    """Add ``record`` to the subcommands."""
+    record = commands.add_parser(
+        "record", help="record SUMO periods with synthetic LiDAR in the V2X-Sim 2.0 layout"
+    )
+    add_sim_arguments(record)
+    record.add_argument("--frames", type=positive_int, required=True, help="frames to record")
+    record.add_argument("--out", type=Path, required=True, help="new (or empty) output folder")
+    record.add_argument(
+        "--scene-frames", type=positive_int, default=100, help="frames per scene (default 100)"
+    )
+    record.add_argument(
+        "--points",
+        action="store_true",
+        help="also write every LiDAR cloud (sweeps/*.pcd.bin, a full V2X-Sim copy, about 20x "
+        "the size); by default only the tables and each scene's packed voxels",
+    )
+    record.set_defaults(func=_cmd_record)

@@ -1,0 +1,163 @@
+"""``train``: the RACooper (HPPO) or flat PPO policy on a recording's frames."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from racooper_sumo.cli.arguments import (
+    add_sim_arguments,
+    finite_float,
+    load_split,
+    positive_int,
+    sim_config,
+    whole_number,
+)
+from racooper_sumo.cli.output import check_output_file
+from racooper_sumo.config import REWARD_KINDS
+
+
+def _hppo_config(args: argparse.Namespace, seed: int):
+    """HPPOConfig of ``--preset``, then ``--entropy-coef``, then every ``--hppo FIELD=VALUE``."""
+    import dataclasses
+
+    from racooper_sumo.rl.hppo import HPPOConfig, hppo_preset
+
+    fields = {f.name: f for f in dataclasses.fields(HPPOConfig) if f.name != "seed"}
+    values: dict = {"seed": seed, "entropy_coef": args.entropy_coef}
+    for item in args.hppo:
+        name, sep, text = item.partition("=")
+        if not sep or name not in fields:
+            raise ValueError(
+                f"--hppo {item}: expected FIELD=VALUE with FIELD one of {', '.join(fields)}"
+            )
+        default = fields[name].default
+        try:
+            if isinstance(default, tuple):
+                values[name] = tuple(int(v) for v in text.split(","))
+            else:
+                values[name] = type(default)(text)
+        except ValueError:
+            raise ValueError(f"--hppo {item}: {text!r} is not a {type(default).__name__}") from None
+    return hppo_preset(args.preset, **values)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    config = sim_config(args)
+    hppo = _hppo_config(args, config.seed)
+    log_dir = args.log_dir or Path("runs") / args.algo
+    out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    if args.episodes < args.envs:
+        raise ValueError(
+            f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
+            f"together, so at least {args.envs} are trained; pass --episodes >= {args.envs} "
+            "or fewer --envs"
+        )
+    if args.algo == "flat_ppo" and args.resume:
+        raise ValueError("--resume: flat PPO training cannot resume; drop --resume")
+    if args.resume and not (log_dir / "training_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
+            "without --resume to start fresh, or pass the --log-dir of the run to continue"
+        )
+    check_output_file(out, "--out")
+    if not args.data.is_dir():
+        raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
+    from racooper_sumo.rl.train import train_racooper
+
+    dataset, split, _ = load_split(args, config)
+    if args.algo == "flat_ppo":
+        from racooper_sumo.rl.flat_ppo import train_flat_ppo
+
+        print(f"training flat PPO for {args.episodes} episodes on {len(split.train)} frames")
+        model = train_flat_ppo(
+            config,
+            args.data,
+            split.train,
+            args.episodes,
+            out,
+            num_envs=args.envs,
+            detector_path=args.weights,
+            entropy_coef=args.entropy_coef,
+        )
+        trained = model.num_timesteps // config.timing.steps_per_period
+        print(f"trained {trained} episodes (whole rollouts); wrote {out}")
+        return 0
+    print(
+        f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
+        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs, reward "
+        f"{config.reward.kind}), validating on "
+        f"{len(split.val)} frames every {args.val_every} episodes"
+    )
+    agent = train_racooper(
+        config,
+        args.data,
+        split.train,
+        split.val,
+        args.episodes,
+        out,
+        log_dir,
+        num_envs=args.envs,
+        val_every=args.val_every,
+        hppo=hppo,
+        resume=args.resume,
+        detector_path=args.weights,
+    )
+    print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
+    return 0
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    """Add ``train`` to the subcommands."""
+    train = commands.add_parser("train", help="train the RACooper (HPPO) policy on a recording")
+    add_sim_arguments(train)
+    train.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
+    train.add_argument(
+        "--episodes", type=positive_int, default=20000, help="training episodes (20000)"
+    )
+    train.add_argument("--envs", type=positive_int, default=10, help="batched envs (10)")
+    train.add_argument(
+        "--algo", choices=("hppo", "flat_ppo"), default="hppo", help="learner (default hppo)"
+    )
+    train.add_argument(
+        "--val-every", type=positive_int, default=100, help="validate every N episodes (100)"
+    )
+    train.add_argument("--val-frames", type=whole_number, default=15, help="validation frames (15)")
+    train.add_argument("--test-frames", type=whole_number, default=300, help="test frames (300)")
+    train.add_argument(
+        "--out",
+        type=Path,
+        help="policy file (default: racooper_hppo.pt or flat_ppo.zip in --log-dir); "
+        "`run --policy FILE` uses it",
+    )
+    train.add_argument(
+        "--log-dir", type=Path, help="logs and training state (default runs/hppo or runs/flat_ppo)"
+    )
+    train.add_argument("--resume", action="store_true", help="continue from --log-dir's state")
+    train.add_argument("--weights", type=Path, help="detector weights (default: shipped)")
+    train.add_argument(
+        "--entropy-coef",
+        type=finite_float,
+        default=0.01,
+        help="entropy bonus weight of each actor (0.01); higher keeps exploring longer",
+    )
+    train.add_argument(
+        "--reward",
+        choices=REWARD_KINDS,
+        help="reward of a step (reward.kind): paper (Eq. 21, default), normalised, value_rate "
+        "or det_drop (see README, 'Reward variants')",
+    )
+    train.add_argument(
+        "--preset",
+        choices=("large_batch", "paper"),
+        default="large_batch",
+        help="HPPO hyper-parameters: large_batch (shipped policy) or paper (Table II as written)",
+    )
+    train.add_argument(
+        "--hppo",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override an HPPOConfig field, e.g. --hppo gamma=0.9 --hppo update_every_episodes=50",
+    )
+    train.set_defaults(func=_cmd_train)
