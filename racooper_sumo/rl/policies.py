@@ -14,11 +14,19 @@ import numpy as np
 
 from racooper_sumo.config import ChannelConfig
 from racooper_sumo.perception.detector import load_error_reason
+from racooper_sumo.rl.agent import HPPOAgent, HPPOAllocator
 from racooper_sumo.rl.allocators import NO_RB, Allocation, AllocationContext, Allocator
 from racooper_sumo.rl.env import OBS_BOUND, OBSERVATION_LAYOUT, VALUE_SCALE
-from racooper_sumo.rl.hppo import HPPOAgent, HPPOAllocator
 from racooper_sumo.rl.period import observation
-from racooper_sumo.rl.train import DEFAULT_FLAT_POLICY, DEFAULT_POLICY
+
+PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
+DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
+"""HPPO policy shipped in the package, trained at 3 MHz by ``racooper-sumo train``."""
+PAPER_POLICY = PACKAGE_DATA / "racooper_paper.pt"
+"""The paper's agent as Table II writes it (``train --preset paper``, MLP, 20,000 episodes),
+shipped beside the better policy (docs/results.md); run it with ``--policy``."""
+DEFAULT_FLAT_POLICY = PACKAGE_DATA / "flat_ppo.zip"
+"""Flat PPO (stable-baselines3) baseline shipped in the package."""
 
 
 def context_observation(context: AllocationContext) -> np.ndarray:

@@ -27,12 +27,13 @@ the global torch and numpy RNGs are never read. Vector-environment resets are se
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
 from torch import nn
 
+from racooper_sumo.rl.agent import HPPOAgent, HPPOConfig, PPOLevel, sample
 from racooper_sumo.rl.networks import power_level_state
 from racooper_sumo.rl.vector import (
     accumulate_reward_terms,
@@ -40,9 +41,6 @@ from racooper_sumo.rl.vector import (
     final_obs,
     obs_batch,
 )
-
-if TYPE_CHECKING:
-    from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig, PPOLevel
 
 
 class LevelStats(NamedTuple):
@@ -107,12 +105,6 @@ class GAEResult(NamedTuple):
     """Shape [T, N]."""
     returns: np.ndarray
     """Critic targets: advantages + values. Shape [T, N]."""
-
-
-def sample(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """One draw per categorical of ``logits`` [N, M, C] -> [N, M] int64."""
-    probs = torch.softmax(logits, dim=-1).reshape(-1, logits.shape[-1])
-    return torch.multinomial(probs, 1, generator=generator).view(logits.shape[:-1])
 
 
 def log_prob(logits: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:

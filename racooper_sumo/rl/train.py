@@ -21,17 +21,25 @@ from pathlib import Path
 import numpy as np
 
 from racooper_sumo.config import SimConfig
+from racooper_sumo.rl.agent import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset
 from racooper_sumo.rl.env import BatchedRACooperEnv
-from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset, train_hppo
+from racooper_sumo.rl.policies import (
+    DEFAULT_FLAT_POLICY,
+    DEFAULT_POLICY,
+    PAPER_POLICY,
+    spec_record,
+)
+from racooper_sumo.rl.ppo import train_hppo
 
-PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
-DEFAULT_POLICY = PACKAGE_DATA / "racooper_hppo.pt"
-"""HPPO policy shipped in the package, trained at 3 MHz by ``racooper-sumo train``."""
-PAPER_POLICY = PACKAGE_DATA / "racooper_paper.pt"
-"""The paper's agent as Table II writes it (``train --preset paper``, MLP, 20,000 episodes),
-shipped beside the better policy (docs/results.md); run it with ``--policy``."""
-DEFAULT_FLAT_POLICY = PACKAGE_DATA / "flat_ppo.zip"
-"""Flat PPO (stable-baselines3) baseline shipped in the package."""
+# The shipped policies' paths live in rl.policies, which loads them; they stay importable from
+# here, where users and the tests have imported them.
+__all__ = [
+    "DEFAULT_FLAT_POLICY",
+    "DEFAULT_POLICY",
+    "PAPER_POLICY",
+    "train_racooper",
+    "validation_return",
+]
 
 
 def validation_return(
@@ -77,10 +85,8 @@ def train_racooper(
     log: Callable[[str], None] = print,
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
-    ``hppo`` defaults to the shipped policy's preset (`rl.hppo.DEFAULT_PRESET`)."""
+    ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`)."""
     from torch.utils.tensorboard import SummaryWriter
-
-    from racooper_sumo.rl.policies import spec_record
 
     state_path = log_dir / "training_state.pt"
     if resume and not state_path.is_file():
