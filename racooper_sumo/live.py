@@ -3,7 +3,7 @@
 The one pipeline from traffic to what a period needs, shared by the evaluation
 (`rl.evaluate.run_episodes`), the live RL environment (`rl.env.LiveFrames`) and the benchmarks.
 The channel is not part of it: the evaluation draws one channel per period for every method, the
-environment one per episode (`draw_period_channel`).
+environment one per episode (`phy.period_channel.draw_period_channel`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from racooper_sumo.perception.synthetic import (
     gt_boxes_rsu_bev,
 )
 from racooper_sumo.phy.channel import V2IChannel
-from racooper_sumo.rl.period import PeriodChannel
 
 
 class LiveScene(NamedTuple):
@@ -130,21 +129,3 @@ class LiveScenes:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
-
-
-def draw_period_channel(
-    channel: V2IChannel, link_mask: np.ndarray, steps: int, substeps: int
-) -> PeriodChannel:
-    """Advance ``channel`` through one period (after ``begin_period``) and keep every gain."""
-    csi, gains, fading = [], [], []
-    for _ in range(steps):
-        csi.append(channel.gain_lin.copy())
-        fading.append(np.abs(channel.fading) ** 2)
-        gains.append(channel.advance(substeps))
-    return PeriodChannel(
-        csi_gain_lin=np.stack(csi),
-        gain_lin=np.stack(gains),
-        large_scale_gain_db=channel.large_scale_gain_db.copy(),
-        fading_power=np.stack(fading),
-        link_mask=np.asarray(link_mask, dtype=bool).copy(),
-    )

@@ -35,9 +35,9 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.live import draw_period_channel
 from racooper_sumo.perception.detector import EncodedBatch, encode_batch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
+from racooper_sumo.phy.period_channel import draw_period_channel
 from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.period import (
     CollaborativePeriods,

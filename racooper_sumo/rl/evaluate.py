@@ -25,7 +25,7 @@ import pandas as pd
 import torch
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.live import LiveScene, LiveScenes, draw_period_channel
+from racooper_sumo.live import LiveScene, LiveScenes
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
@@ -33,8 +33,9 @@ from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.perception.quantise import quantise
 from racooper_sumo.phy.channel import V2IChannel
+from racooper_sumo.phy.period_channel import PeriodChannel, draw_period_channel
 from racooper_sumo.rl.allocators import BASELINES, NO_RB, Allocator
-from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
+from racooper_sumo.rl.period import CollaborativePeriods
 
 if TYPE_CHECKING:
     from racooper_sumo.recorded import RecordedScenes

@@ -35,6 +35,7 @@ from racooper_sumo.perception.selection import (
     sparse_confidence,
 )
 from racooper_sumo.phy.features import features_per_step
+from racooper_sumo.phy.period_channel import PeriodChannel
 from racooper_sumo.phy.rates import link_rates_bps
 from racooper_sumo.rl.allocators import AllocationContext
 
@@ -46,21 +47,6 @@ ORACLE_CHUNK = 64
 PADDED_ALPHA = -1.0
 """Observation normalisation: alpha_m as (alpha_dB + 75) / 15 (about -1..1 over 25-150 m),
 |h|^2 as 10 log10 |h|^2 / 10; a padded link's alpha reads PADDED_ALPHA and its fading 0."""
-
-
-class PeriodChannel(NamedTuple):
-    """One period's channel, drawn once and shared by every method."""
-
-    csi_gain_lin: np.ndarray
-    """Decision-time gains per step. Shape [T, M, K]."""
-    gain_lin: np.ndarray
-    """Gains during each step's sub-steps. Shape [T, T_s, M, K]."""
-    large_scale_gain_db: np.ndarray
-    """alpha_m [dB]. Shape [M]."""
-    fading_power: np.ndarray
-    """|h_m^k|^2 at decision time per step. Shape [T, M, K]."""
-    link_mask: np.ndarray
-    """Shape [M], bool."""
 
 
 class StepResult(NamedTuple):
