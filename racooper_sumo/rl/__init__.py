@@ -1,1 +1,2 @@
-"""Resource allocation: allocators, evaluation loop, and (later) the RL environment and agents."""
+"""Resource allocation: the allocators, one period's simulation and its evaluation, the RL
+environment, and the hierarchical PPO agent with its learner and training."""
