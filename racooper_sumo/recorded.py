@@ -31,16 +31,16 @@ import numpy as np
 import torch
 
 from racooper_sumo.config import PerceptionConfig, SimConfig
-from racooper_sumo.perception.datasets import (
-    DatasetError,
+from racooper_sumo.perception.detector import EncodedBatch, FrameSample, encode_batch, voxels_sample
+from racooper_sumo.perception.model import BevDetector
+from racooper_sumo.perception.v2xsim import (
     FrameInfo,
     LoadedFrame,
     V2XSimDataset,
     read_provenance,
     recording_sumo_seeds,
 )
-from racooper_sumo.perception.detector import EncodedBatch, FrameSample, encode_batch, voxels_sample
-from racooper_sumo.perception.model import BevDetector
+from racooper_sumo.perception.v2xsim_layout import DatasetError
 from racooper_sumo.phy.channel import V2IChannel
 
 SPLITS = ("test", "val", "train", "all")

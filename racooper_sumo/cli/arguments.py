@@ -164,8 +164,8 @@ def resolve_data_arguments(args: argparse.Namespace) -> None:
 
 
 def load_split(args: argparse.Namespace, config: SimConfig):
-    from racooper_sumo.perception.datasets import V2XSimDataset
     from racooper_sumo.perception.detector import load_samples, split_by_scene
+    from racooper_sumo.perception.v2xsim import V2XSimDataset
 
     dataset = V2XSimDataset(args.data, grid_half_extent_m=config.perception.grid_half_extent_m)
     split = split_by_scene(dataset, val_frames=args.val_frames, test_frames=args.test_frames)

@@ -214,7 +214,7 @@ def _experiment_data(args: argparse.Namespace):
             f"--data {args.data}: not a folder; pass a recording (`racooper-sumo record`) or a "
             "V2X-Sim 2.0 copy"
         )
-    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.perception.v2xsim import V2XSimDataset
     from racooper_sumo.recorded import split_frames
 
     # Refuse a bad root or split here, in one line, before any worker starts.

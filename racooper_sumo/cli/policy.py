@@ -40,7 +40,7 @@ def _cmd_policy_inspect(args: argparse.Namespace) -> int:
         raise ValueError(f"--policy {exc}") from None
     source, indices, where = "live", None, f"live SUMO on {BUNDLED_NET.name}"
     if args.data is not None:
-        from racooper_sumo.perception.datasets import V2XSimDataset
+        from racooper_sumo.perception.v2xsim import V2XSimDataset
         from racooper_sumo.recorded import split_frames
 
         dataset = V2XSimDataset(args.data, config.perception.grid_half_extent_m)

@@ -13,7 +13,7 @@ from racooper_sumo.cli.output import OutputFolder
 def _cmd_record(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from racooper_sumo.perception.datasets import record
+    from racooper_sumo.perception.recording import record
 
     config = sim_config(args)
     check_net(args.net, config.traffic.rsu_junction)

@@ -154,7 +154,7 @@ is their own)."""
 def _data_frames(args: argparse.Namespace, config: SimConfig):
     """``run --data``: the dataset and the frame indices to evaluate, refused in one line (no
     live-traffic option, a readable root, a split it has) before weights are loaded."""
-    from racooper_sumo.perception.datasets import V2XSimDataset
+    from racooper_sumo.perception.v2xsim import V2XSimDataset
     from racooper_sumo.recorded import split_frames
 
     _check_data_run(args)

@@ -18,7 +18,7 @@ class VoxelGrid(NamedTuple):
     """The `PerceptionConfig` fields that decide `voxelize`'s output, and its shape [Z, X, Y].
 
     Two configurations with equal grids voxelise any points to the same bits, so a recording's
-    stored occupancy (datasets.py) is valid exactly for the configurations of its grid.
+    stored occupancy (voxel_cache.py) is valid exactly for the configurations of its grid.
     """
 
     grid_half_extent_m: float

@@ -9,7 +9,7 @@ intensity, ring, float32) in each sensor's frame (lidar.py).
 
 The RSU frame, shared by every BEV map (DESIGN.md "Perception defaults"), is the RSU sensor's pose
 projected to the ground: origin at its x, y, turned by its yaw, z above the ground (world z). A
-live `Frame` and a `Frame` read back from a V2X-Sim layout (datasets.py) go through the same
+live `Frame` and a `Frame` read back from a V2X-Sim layout (v2xsim.py) go through the same
 `frame_points_in_rsu_frame` and `gt_rsu_bev`.
 """
 
