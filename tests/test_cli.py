@@ -84,6 +84,10 @@ def test_run_end_to_end_writes_summary_and_episodes(tmp_path):
     ).all()
     for method in methods:
         assert method in result.stdout
+    # The header names the link abstraction; no link beats TS 38.214's peak on its 1.5 MHz RB.
+    assert "rate model nr_cqi (TS 38.214 Table 5.2.2.1-3, 256QAM" in result.stdout
+    link_rates = episodes.filter(like="rate_mbps_cav").to_numpy(dtype=float)
+    assert np.nanmax(link_rates) <= 7.4063 * 1.5 + 1e-9
     # Same seed, same numbers.
     again = _cli(
         "run",

@@ -36,6 +36,7 @@ def _files(tmp: Path) -> dict[str, Path]:
         "five_cavs": "[channel]\nnum_links = 5\n",
         "one_cav": "[channel]\nnum_links = 1\n",
         "four_rbs": "[channel]\nnum_rbs = 4\n",
+        "rate_model": '[channel]\nrate_model = "capped"\n',
     }
     from racooper_sumo.scenario import BUNDLED_NET
 
@@ -65,6 +66,7 @@ CASES = [
     (["run", "--speed", "-inf"], "--speed"),
     (["run", "--config", "{bandwidth_inf}"], "channel.bandwidth_hz=inf"),
     (["run", "--config", "{power_nan}"], "power_levels_dbm"),
+    (["run", "--config", "{rate_model}"], "channel.rate_model='capped': unknown; known: nr_cqi"),
     (["run", "--out", "{regular}"], "exists and is not a folder"),
     (["run", "--out", "{regular}/below"], "cannot write there"),
     (["run", "--out", "{tmp}/" + "x" * 300], "cannot write there"),

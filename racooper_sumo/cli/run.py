@@ -18,6 +18,7 @@ from racooper_sumo.cli.arguments import (
 )
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import SimConfig
+from racooper_sumo.phy.link import describe as describe_link
 from racooper_sumo.scenario import BUNDLED_NET
 
 
@@ -110,7 +111,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{gap_s:g} s apart{gap_note}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
-        f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}"
+        f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}, "
+        f"rate model {describe_link(channel.link_model)}"
     )
     _print_summary(summary)
     print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
@@ -230,7 +232,7 @@ def _run_data(
         )
         + f") of {args.data}, one {config.timing.period_ms} ms period each: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, fading "
-        f"{channel.fading_mode}"
+        f"{channel.fading_mode}, rate model {describe_link(channel.link_model)}"
     )
     print(_traffic_line(traffic))
     with tqdm(
