@@ -13,6 +13,7 @@ from racooper_sumo.cli.arguments import (
     check_net,
     positive_int,
     resolve_data_arguments,
+    whole_number,
 )
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import load_config, with_overrides
@@ -44,6 +45,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
         return 0
     if args.name == "regime":
         return _experiment_regime(args, out)
+    if args.name == "regime-map":
+        return _experiment_regime_map(args, out)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     policies = _named_policies(args.policy or [])
     methods += [name for name in policies if name not in methods]
@@ -193,6 +196,40 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     return 0
 
 
+def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
+    """`experiment regime-map`: the map of scene levers x rate model x bandwidth, the rule's
+    verdict on every candidate, and the default it chooses."""
+    from racooper_sumo import regime_map
+    from racooper_sumo.io import write_csv_atomic, write_text_atomic
+
+    if args.data is not None:
+        raise UsageError(
+            "experiment regime-map --data: the map is measured on live scenes; drop --data"
+        )
+    if args.config is not None:
+        raise UsageError(
+            "experiment regime-map --config: the map sets every lever itself "
+            "(regime_map.LEVERS); drop --config"
+        )
+    if args.weights is not None and not Path(args.weights).is_file():
+        raise UsageError(f"--weights {args.weights}: not found; pass an existing detector file")
+    first = args.first_seed
+    seeds = list(range(first, first + (args.seeds or (1 if args.quick else 5))))
+    episodes = args.episodes or (1 if args.quick else 4)
+    result = regime_map.run_map(
+        args.net, args.weights, seeds, episodes, out, workers=args.workers,
+        log=lambda line: print(line, flush=True),
+    )  # fmt: skip
+    for name, table in result.items():
+        write_csv_atomic(table, out / f"regime_map_{name}.csv")
+    png = regime_map.plot_map(result, out / "regime_map.png")
+    lines = regime_map.summary_lines(result)
+    summary = write_text_atomic("\n".join(lines) + "\n", out / "regime_map_summary.txt")
+    print("\n".join(lines))
+    print(f"wrote {png}, {summary} and regime_map_*.csv in {out}")
+    return 0
+
+
 def _with_rsu_junction(overrides: dict, junction: str) -> dict:
     traffic = {**overrides.get("traffic", {}), "rsu_junction": junction}
     return {**overrides, "traffic": traffic}
@@ -239,6 +276,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
             "fading",
             "low_bandwidth",
             "regime",
+            "regime-map",
             "all",
             "report",
         ),
@@ -280,6 +318,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--reference",
         help="method the paired tables and the forest plot subtract the others from "
         "(default racooper)",
+    )
+    experiment.add_argument(
+        "--first-seed",
+        type=whole_number,
+        default=500,
+        help="regime-map only: its seeds are FIRST .. FIRST + --seeds - 1 (default 500)",
     )
     experiment.add_argument("--workers", type=positive_int, default=2, help="processes (2)")
     experiment.add_argument("--backend", choices=("local", "ray"), default="local")
