@@ -234,10 +234,13 @@ def training_figures(
     config: SimConfig, source: Path, envs: int, episodes: int = 200, frames: int = 64
 ) -> TrainingFigures:
     """HPPO (the shipped preset) trained for ``episodes`` episodes on ``frames`` frames of a
-    recording, their encodings cached by a first run; the second run is timed."""
+    recording (all of them, if it has fewer), their encodings cached by a first run; the
+    second run is timed."""
+    from racooper_sumo.perception.datasets import V2XSimDataset
     from racooper_sumo.rl.env import BatchedRACooperEnv
     from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, hppo_preset, train_hppo
 
+    frames = min(frames, len(V2XSimDataset(source)))
     env = BatchedRACooperEnv(envs, config, source=source, indices=range(frames))
     seconds = {"step": 0.0, "period": 0.0, "start": 0.0}
 

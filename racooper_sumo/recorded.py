@@ -102,8 +102,7 @@ def split_frames(
             parts = split_by_scene(dataset, val_frames=val_frames, test_frames=test_frames)
         except ValueError as exc:
             raise DatasetError(
-                f"dataset {dataset.root}: {exc}, or evaluate every frame with split 'all' "
-                "(--split all)"
+                f"{exc}, or evaluate every frame with split 'all' (--split all)"
             ) from None
         indices = getattr(parts, split)
     if not indices:

@@ -53,3 +53,21 @@ def untrained_detector_path(tmp_path_factory, quick_config) -> Path:
     path = tmp_path_factory.mktemp("weights") / "detector.pt"
     save_detector(model, path, {"note": "untrained"})
     return path
+
+
+@pytest.fixture(scope="session")
+def one_scene_recording(tmp_path_factory, quick_config) -> Path:
+    """A recording of one scene of 20 frames (`record --frames 20`), too few scenes to split."""
+    from racooper_sumo.perception.datasets import record
+
+    out = tmp_path_factory.mktemp("one_scene") / "rec"
+    return record(quick_config, SCENARIO_DIR / "intersection.net.xml", 20, out)
+
+
+@pytest.fixture(scope="session")
+def two_scene_recording(tmp_path_factory, quick_config) -> Path:
+    """A recording of 2 scenes x 4 frames: still one scene short of a train/val/test split."""
+    from racooper_sumo.perception.datasets import record
+
+    out = tmp_path_factory.mktemp("two_scenes") / "rec"
+    return record(quick_config, SCENARIO_DIR / "intersection.net.xml", 8, out, 4)

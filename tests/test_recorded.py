@@ -206,7 +206,7 @@ def test_test_frames_are_disjoint_from_training_frames(tiny_recording):
 
 
 def test_split_refusals(tiny_recording):
-    with pytest.raises(DatasetError, match=r"1 scenes.*at least 3.*--split all"):
+    with pytest.raises(DatasetError, match=r"1 scene of 3 frames.*at least 3.*--split all"):
         split_frames(V2XSimDataset(FIXTURE), "test")
     with pytest.raises(ValueError, match="split 'tset': unknown; known: test, val, train, all"):
         split_frames(V2XSimDataset(tiny_recording), "tset")
@@ -320,7 +320,7 @@ def _broken_root(tmp_path, what):
     ("case", "extra", "message"),
     [
         ("missing_table", ["--split", "all"], "sample_annotation.json: missing"),
-        ("few_scenes", ["--split", "test"], "1 scenes: a train/val/test split needs at least 3"),
+        ("few_scenes", ["--split", "test"], "1 scene of 3 frames; a train/val/test split"),
         ("unknown_split", ["--split", "tset"], "argument --split: invalid choice: 'tset'"),
         ("not_a_folder", [], "not a folder"),
         ("live_option", ["--split", "all", "--density", "900"], "--density sets live SUMO"),
@@ -356,7 +356,7 @@ def test_experiment_on_data_runs_the_sweep_point_on_the_frames():
     ("args", "message"),
     [
         (["density", "--data", str(FIXTURE)], "experiment density cannot run on recorded frames"),
-        (["ap", "--data", str(FIXTURE)], "1 scenes: a train/val/test split needs at least 3"),
+        (["ap", "--data", str(FIXTURE)], "1 scene of 3 frames; a train/val/test split"),
     ],
 )
 def test_experiment_data_refusals_give_one_line_and_exit_2(tmp_path, args, message):

@@ -405,8 +405,11 @@ def split_by_scene(dataset, val_frames: int = 15, test_frames: int = 300) -> Spl
         scene_ranges.append(list(range(start, start + scene.num_frames)))
         start += scene.num_frames
     if len(scene_ranges) < 3:
+        count = len(scene_ranges)
         raise ValueError(
-            f"{len(scene_ranges)} scenes: a train/val/test split needs at least 3; record more"
+            f"dataset {dataset.root}: {count} scene{'' if count == 1 else 's'} of {start} "
+            "frames; a train/val/test split by scene needs at least 3: record at least 3 "
+            "scenes (`racooper-sumo record --frames N --scene-frames S` with N >= 3 S)"
         )
     test: list[int] = []
     while scene_ranges and len(test) < test_frames and len(scene_ranges) > 2:

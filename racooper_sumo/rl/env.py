@@ -305,6 +305,12 @@ class RecordedFrames:
         self.indices = list(indices) if indices is not None else list(range(len(self.dataset)))
         if not self.indices:
             raise ValueError(f"frame source {root}: no frames to play")
+        outside = [i for i in self.indices if not 0 <= i < len(self.dataset)]
+        if outside:
+            raise ValueError(
+                f"frame source {root}: frame {outside[0]} out of range, the dataset has "
+                f"{len(self.dataset)} frames; pass indices in [0, {len(self.dataset)})"
+            )
         self.cache: dict[int, _PeriodFrame] = {}
         self.max_speed_mps = max_speed_of(read_provenance(root))
 

@@ -1,0 +1,177 @@
+"""Every command on recordings too small for a train/val/test split (one scene of 20 frames,
+two scenes): it runs on every frame where it can (``--split all``), else it stops in one line
+that names the recording and how to record one it can use; the frame sources wrap over few
+frames instead of running past the last one."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from racooper_sumo.cli import main
+from racooper_sumo.config import SimConfig
+from racooper_sumo.perception.datasets import V2XSimDataset
+from racooper_sumo.rl.env import BatchedRACooperEnv
+from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
+
+M, K = SimConfig().channel.num_links, SimConfig().channel.num_rbs
+P = len(SimConfig().channel.power_levels_dbm)
+D = 3 * M + M * K + 1
+QUICK_TOML = (
+    "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
+)
+
+
+@pytest.fixture
+def quick_toml(tmp_path):
+    path = tmp_path / "quick.toml"
+    path.write_text(QUICK_TOML)
+    return path
+
+
+@pytest.fixture(params=["one_scene_recording", "two_scene_recording"])
+def small_recording(request):
+    return request.getfixturevalue(request.param)
+
+
+def test_record_writes_one_scene_of_twenty_frames(tmp_path, quick_toml):
+    out = tmp_path / "rec"
+    result = subprocess.run(
+        [sys.executable, "-m", "racooper_sumo.cli", "record", "--frames", "20", "--out",
+         str(out), "--seed", "3", "--config", str(quick_toml)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    dataset = V2XSimDataset(out)
+    assert len(dataset) == 20 and [s.num_frames for s in dataset.scenes] == [20]
+
+
+def _refusal(argv, capsys) -> str:
+    code = main(argv)
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("racooper-sumo: error: ")
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", "--methods", "random"],
+        ["train", "--episodes", "2", "--envs", "1"],
+        ["perception", "train", "--epochs", "1"],
+        ["perception", "eval"],
+        ["policy", "inspect"],
+        ["experiment", "ap"],
+    ],
+    ids=lambda command: "_".join(command[:2]),
+)
+def test_a_split_of_too_few_scenes_is_refused_in_one_line(
+    command, small_recording, tmp_path, capsys, untrained_detector_path
+):
+    argv = [*command, "--data", str(small_recording)]
+    if command[0] in ("run", "experiment", "train"):
+        argv += ["--out", str(tmp_path / ("out.pt" if command[0] == "train" else "out"))]
+    if command[0] == "train":
+        argv += ["--log-dir", str(tmp_path / "log")]
+    if command[0] == "perception" and command[1] == "train":
+        argv += ["--out", str(tmp_path / "detector.pt")]
+    if command[0] == "perception" and command[1] == "eval":
+        argv += ["--weights", str(untrained_detector_path)]
+    if command[0] == "policy":
+        policy = tmp_path / "policy.pt"
+        HPPOAgent(D, M, K, P, HPPOConfig(seed=0)).save(policy)
+        argv += ["--policy", str(policy)]
+    scenes = len(V2XSimDataset(small_recording).scenes)
+    line = _refusal(argv, capsys)
+    assert f"dataset {small_recording}: {scenes} scene" in line
+    assert "needs at least 3" in line and "--scene-frames" in line
+    assert not (tmp_path / "out").exists() and not (tmp_path / "out.pt").exists()
+
+
+def test_run_data_plays_every_frame_of_one_scene(
+    one_scene_recording, tmp_path, quick_toml, untrained_detector_path, capsys
+):
+    out = tmp_path / "out"
+    code = main(
+        ["run", "--data", str(one_scene_recording), "--split", "all", "--episodes", "3",
+         "--methods", "random,rsu_alone", "--weights", str(untrained_detector_path),
+         "--config", str(quick_toml), "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    episodes = pd.read_csv(out / "episodes.csv")
+    assert sorted(set(episodes["method"])) == ["random", "rsu_alone"]
+    for _, group in episodes.groupby("method"):
+        assert group["frame"].tolist() == [0, 1, 2]
+
+
+def test_policy_inspect_on_every_frame_of_two_scenes(
+    two_scene_recording, tmp_path, quick_toml, untrained_detector_path, capsys
+):
+    policy = tmp_path / "policy.pt"
+    HPPOAgent(D, M, K, P, HPPOConfig(seed=0)).save(policy)
+    code = main(
+        ["policy", "inspect", "--policy", str(policy), "--data", str(two_scene_recording),
+         "--split", "all", "--states", "5", "--config", str(quick_toml),
+         "--weights", str(untrained_detector_path)]
+    )  # fmt: skip
+    printed = capsys.readouterr()
+    assert code == 0, printed.err
+    assert "5 states it visited greedily on split all (8 frames)" in printed.out
+
+
+def test_experiment_on_every_frame_of_one_scene(one_scene_recording, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(
+        ["experiment", "ap", "--data", str(one_scene_recording), "--split", "all", "--quick",
+         "--episodes", "2", "--methods", "random,rsu_alone", "--workers", "1",
+         "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    rows = pd.read_csv(out / "ap_all.csv")
+    assert set(rows["method"]) == {"random", "rsu_alone"}
+    assert (rows["episodes"] == 2).all()
+
+
+def test_bench_training_figure_on_fewer_frames_than_it_asks_for(quick_config, two_scene_recording):
+    """`bench --data` on a recording of fewer frames than the training figure's 64 trains on
+    all of them (it used to ask for frame 8 of 8)."""
+    from racooper_sumo.bench import training_figures
+
+    figures = training_figures(quick_config, two_scene_recording, envs=2, episodes=2)
+    assert figures.steps_per_s > 0 and sum(figures[1:]) == pytest.approx(1.0)
+
+
+def test_frame_source_refuses_frames_past_the_last(one_scene_recording, untrained_detector_path):
+    with pytest.raises(ValueError, match=r"frame 20 out of range, the dataset has 20 frames"):
+        BatchedRACooperEnv(
+            1,
+            SimConfig(),
+            source=one_scene_recording,
+            detector_path=untrained_detector_path,
+            indices=range(21),
+        )
+
+
+def test_cursors_wrap_over_few_frames(quick_config, two_scene_recording, untrained_detector_path):
+    """Two environments on three frames each play them in order from their own start, round
+    and round: the frame of draw n is indices[(start + n) % 3], its boxes the dataset's."""
+    indices = [5, 6, 7]
+    env = BatchedRACooperEnv(
+        2,
+        quick_config,
+        source=two_scene_recording,
+        detector_path=untrained_detector_path,
+        indices=indices,
+    )
+    dataset = V2XSimDataset(two_scene_recording)
+    for env_id, start in enumerate((0, 1)):
+        cursor = env.sources[env_id]
+        for n in range(7):
+            frame = cursor.next()
+            want = dataset[indices[(start + n) % 3]].gt_boxes
+            np.testing.assert_array_equal(frame.gt_boxes, want)
+    env.close()
