@@ -1,5 +1,7 @@
 """RL environment: API, reward terms, delivery invariants, determinism, batched autoreset."""
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -19,6 +21,59 @@ def env(quick_config, tiny_recording, untrained_detector_path):
 
 def test_passes_gymnasium_check_env(env):
     check_env(env, skip_render_check=True)
+
+
+def test_rgb_array_render_passes_check_env_and_shows_the_rsu_confidence(
+    quick_config, tiny_recording, untrained_detector_path
+):
+    env = gym.make(
+        ENV_ID,
+        config=quick_config,
+        source=tiny_recording,
+        detector_path=untrained_detector_path,
+        render_mode="rgb_array",
+    ).unwrapped
+    try:
+        check_env(env)
+        env.reset(seed=1)
+        image = env.render()
+        confidence = env.unwrapped._batched.periods.rsu_confidence[0].numpy()
+        assert image.dtype == np.uint8 and image.shape == (*confidence.shape, 3)
+        assert (image == image[:, :, :1]).all()  # grey
+        np.testing.assert_allclose(image[:, :, 0] / 255.0, confidence, atol=0.5 / 255 + 1e-6)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="render_mode='human': unknown; known: rgb_array"):
+        RACooperEnv(quick_config, source=tiny_recording, render_mode="human")
+
+
+@pytest.mark.parametrize("maker", ["gymnasium", "stable_baselines3"])
+def test_vector_env_makers_give_no_render_mode_warning(
+    maker, quick_config, tiny_recording, untrained_detector_path
+):
+    """Both pass ``render_mode`` ("rgb_array" from stable-baselines3's ``make_vec_env``); the
+    env declares and accepts it, so gymnasium has nothing to warn about."""
+    kwargs = {
+        "config": quick_config,
+        "source": tiny_recording,
+        "detector_path": untrained_detector_path,
+    }
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if maker == "gymnasium":
+            vec = gym.make_vec(
+                ENV_ID, num_envs=4, vectorization_mode="sync", render_mode="rgb_array", **kwargs
+            )
+        else:
+            from stable_baselines3.common.env_util import make_vec_env
+
+            vec = make_vec_env(ENV_ID, n_envs=4, seed=0, env_kwargs=kwargs)
+    try:
+        messages = [str(w.message) for w in caught]
+        assert not [m for m in messages if "render_mode" in m or "render mode" in m], messages
+        assert vec.render_mode == "rgb_array"
+    finally:
+        vec.close()
 
 
 def test_registered_id_builds_the_env(quick_config, tiny_recording, untrained_detector_path):

@@ -543,9 +543,14 @@ class BatchedRACooperEnv:
 
 
 class RACooperEnv(gym.Env):
-    """Single gymnasium environment (one period per episode) over `BatchedRACooperEnv`."""
+    """Single gymnasium environment (one period per episode) over `BatchedRACooperEnv`.
 
-    metadata = {"render_modes": []}
+    ``render_mode="rgb_array"`` (what stable-baselines3's ``make_vec_env`` asks for): `render`
+    returns the RSU's confidence map C_0^t (Eq. 3) as a grey image, uint8 [X, Y, 3], 255 where
+    the RSU is sure of a vehicle; one image a decision step (``metadata["render_fps"]``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(
         self,
@@ -554,8 +559,15 @@ class RACooperEnv(gym.Env):
         detector_path: str | Path | None = None,
         indices: Sequence[int] | None = None,
         seed: int | None = None,
+        render_mode: str | None = None,
     ) -> None:
         super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode={render_mode!r}: unknown; known: "
+                f"{', '.join(self.metadata['render_modes'])} or None"
+            )
+        self.render_mode = render_mode
         self._batched = BatchedRACooperEnv(
             1,
             config=config,
@@ -566,6 +578,9 @@ class RACooperEnv(gym.Env):
         )
         self.observation_space = self._batched.single_observation_space
         self.action_space = self._batched.single_action_space
+        # One image a decision step, in simulated time.
+        step_ms = self._batched.config.timing.step_ms
+        self.metadata = {**self.metadata, "render_fps": 1000 / step_ms}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -593,6 +608,13 @@ class RACooperEnv(gym.Env):
             bool(result.truncated[0]),
             info,
         )
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        confidence = self._batched.periods.rsu_confidence[0].numpy()
+        grey = np.round(255 * np.clip(confidence, 0.0, 1.0)).astype(np.uint8)
+        return np.repeat(grey[:, :, None], 3, axis=2)
 
     def close(self) -> None:
         self._batched.close()
