@@ -196,3 +196,21 @@ def test_every_baseline_allocates_at_sixteen_cavs_and_eight_rbs(name):
     assert set(allocation.rb_index[~mask]) == {NO_RB}
     assert ((allocation.rb_index >= NO_RB) & (allocation.rb_index < 8)).all()
     assert ((allocation.power_index >= 0) & (allocation.power_index < 3)).all()
+
+
+def test_max_rate_takes_the_unique_best_not_a_runner_up():
+    """Two links, each strong on its own RB, no near-silent power level: the best joint action
+    (each on its own RB at full power) beats every other by a wide margin."""
+    gain_lin = np.array([[1e-9, 1e-12], [1e-12, 1e-9]])
+    context = AllocationContext(
+        gain_lin=gain_lin,
+        large_scale_gain_db=np.zeros(2),
+        remaining_value=np.ones(2),
+        link_mask=np.ones(2, bool),
+        power_levels_w=np.array([0.2, 0.01]),
+        noise_w=NOISE_W,
+        rb_bandwidth_hz=RB_HZ,
+    )
+    allocation = MaxRateAllocator().allocate(context)
+    assert allocation.rb_index.tolist() == [0, 1]
+    assert allocation.power_index.tolist() == [0, 0]

@@ -94,3 +94,47 @@ def test_summarize_recomputes_every_column_by_hand():
     assert np.isnan(table.loc["rsu_alone", "sum_rate_mbps"])
     assert table.loc["rsu_alone", "ap50"] == pytest.approx(0.0)
     assert list(table.index) == ["random", "max_rate", "rsu_alone"]
+
+
+def test_summary_ap50_and_ap70_are_at_their_own_thresholds():
+    """A detection overlapping its box with IoU 0.6 counts at 0.5 and not at 0.7."""
+    box = np.array([[0.0, 0.0, 4.0, 2.0, 0.0]])
+    # Shifted 1 m along the 4 m length: overlap 3 x 2 = 6, union 10, IoU 0.6.
+    shifted = np.array([[1.0, 0.0, 4.0, 2.0, 0.0, 0.9]])
+    rows = [{"method": "random", "episode": 0, "det_loss": 0.0, "cls_loss": 0.0}]
+    table = summarize(RunResult(pd.DataFrame(rows), {"random": [shifted]}, [box]))
+    assert table.loc[0, "ap50"] == pytest.approx(1.0)
+    assert table.loc[0, "ap70"] == pytest.approx(0.0)
+
+
+def test_episode_sum_rate_is_the_mean_over_the_steps_run(untrained_detector_path, quick_config):
+    """An episode's ``sum_rate_mbps`` is sum_m R_m averaged over the steps it ran (recomputed
+    from the per-step, per-CAV trace), not summed over them."""
+    from pathlib import Path
+
+    from racooper_sumo.recorded import RecordedScenes
+    from racooper_sumo.rl.evaluate import run_frames
+
+    fixture = Path(__file__).resolve().parent / "fixtures" / "v2xsim_mini"
+    config = quick_config  # a dense confidence map: the CAVs have cells to send for a while
+    detector = load_detector(untrained_detector_path, config.perception, config.features)
+    trace: list[dict] = []
+    scenes = RecordedScenes(config, fixture, detector)
+    run = run_frames(scenes.config, scenes, [0, 2], ["max_rate"], detector, trace=trace)
+    steps = pd.DataFrame(trace)
+    steps["episode"] = (steps["step"].diff().fillna(0) < 0).cumsum()
+    per_step = steps.groupby(["episode", "step"])["rate_mbps"].sum()
+    want = per_step.groupby(level="episode").mean().to_numpy()
+    episodes = run.episodes[run.episodes["method"] == "max_rate"]
+    assert (episodes["steps_run"] > 1).all()
+    np.testing.assert_allclose(episodes["sum_rate_mbps"].to_numpy(), want, rtol=1e-9)
+
+
+def test_a_methods_stream_differs_from_episode_to_episode():
+    from racooper_sumo.rl.evaluate import method_rng
+
+    seq = np.random.SeedSequence(7)
+    first = method_rng(seq, 0, "random").random(8)
+    np.testing.assert_array_equal(method_rng(seq, 0, "random").random(8), first)
+    assert not np.array_equal(method_rng(seq, 1, "random").random(8), first)
+    assert not np.array_equal(method_rng(seq, 0, "max_rate").random(8), first)

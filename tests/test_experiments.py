@@ -131,6 +131,25 @@ def test_paired_table_differences_within_seeds(tmp_path):
     assert ex.paired_table(path, reference="absent").empty
 
 
+def test_paired_interval_counts_only_the_seeds_both_ran(tmp_path):
+    """The reference ran seeds 0-3, the other 0-2: the interval is over those 3 common seeds,
+    t_{0.975,2} s / sqrt(3), whatever the reference's own row count."""
+    path = tmp_path / "s.csv"
+    pd.DataFrame(
+        {
+            "x": [3.0] * 7,
+            "seed": [0, 1, 2, 3, 0, 1, 2],
+            "method": ["racooper"] * 4 + ["max_rate"] * 3,
+            "ap50": [0.90, 0.70, 0.50, 0.99, 0.80, 0.65, 0.50],
+        }
+    ).to_csv(path, index=False)
+    row = ex.paired_table(path).iloc[0]
+    diffs = np.array([0.10, 0.05, 0.00])
+    assert row["seeds"] == 3
+    assert row["ap50"] == pytest.approx(diffs.mean())
+    assert row["ap50_ci95"] == pytest.approx(4.302653 * diffs.std(ddof=1) / np.sqrt(3), rel=1e-5)
+
+
 def test_convergence_plots_one_curve_per_training_log(tmp_path):
     for run, returns in (("paper", [10.0, 70.0]), ("large_batch", [40.0, 75.0])):
         (tmp_path / run).mkdir()

@@ -201,6 +201,30 @@ def test_gae_matches_hand_computation_with_termination_and_truncation():
     np.testing.assert_allclose(gae.returns, expected + c, rtol=1e-12)
 
 
+def test_rollout_gae_bootstraps_a_truncation_from_its_own_last_state():
+    """One env, episode A truncated at t=1 (its last state's value 5), episode B from t=2 on,
+    cut after t=2 (value 7 there): A's TD target at t=1 is r + gamma 5, never B's first value."""
+    from types import SimpleNamespace
+
+    from racooper_sumo.rl.ppo import level_gae
+
+    gamma, lam = 0.9, 0.8
+    values = torch.tensor([[1.0], [2.0], [-3.0]])
+    boot = torch.tensor([[0.0], [5.0], [0.0]])
+    at_cut = torch.tensor([7.0])
+    rewards = np.array([[1.0], [2.0], [4.0]])
+    dones = np.array([[False], [True], [False]])
+    batch = SimpleNamespace(rewards=rewards, terminated=np.zeros((3, 1), bool), dones=dones)
+    cfg = HPPOConfig(gamma=gamma, gae_lambda=lam)
+    advantages, returns = level_gae(batch, values, boot, at_cut, cfg)
+    delta1 = 2.0 + gamma * 5.0 - 2.0
+    delta0 = 1.0 + gamma * 2.0 - 1.0
+    delta2 = 4.0 + gamma * 7.0 + 3.0
+    want = np.array([delta0 + gamma * lam * delta1, delta1, delta2])
+    np.testing.assert_allclose(advantages[:, 0].numpy(), want, rtol=1e-6)
+    np.testing.assert_allclose(returns[:, 0].numpy(), want + values[:, 0].numpy(), rtol=1e-6)
+
+
 @pytest.mark.parametrize("terminate", [False, True])
 def test_truncation_bootstraps_and_termination_does_not(terminate):
     # Constant s_eta and reward 1, gamma 0.5: when episodes are truncated every TD target is

@@ -251,6 +251,15 @@ def test_warmup_rounds_to_whole_periods(bundled_net):
         assert sim.time_s == pytest.approx(1.0)
 
 
+def test_sumo_runs_the_warmup_scaled_to_the_speed_cap(bundled_net):
+    """At 6.25 km/h, a quarter of the 25 km/h reference, the warm-up lasts sqrt(4) = 2 times
+    ``warmup_s``: 2 s of simulated time for warmup_s = 1, ten 200 ms periods."""
+    slow = traffic(warmup_s=1.0, max_speed_kmh=6.25)
+    with SumoMobility(bundled_net, slow, PERIOD_S, seed=0) as sim:
+        assert sim.time_s == pytest.approx(1.0 * (25.0 / 6.25) ** 0.5)
+        assert libsumo.simulation.getTime() == pytest.approx(2.0)
+
+
 def test_sub_period_sumo_steps_give_the_same_scenes_for_every_period(bundled_net):
     """With SUMO at 10 ms steps the period only sets how far `step_period` goes: runs with 150
     and 200 ms periods reach identical snapshots at the same simulated times."""

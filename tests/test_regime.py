@@ -115,6 +115,12 @@ def test_quantise_16_and_8_bits_within_half_a_level():
     scale = x.amax(dim=(-2, -1), keepdim=True) / 255
     assert (q8 - x).abs().le(scale / 2 + 1e-6).all()
     assert torch.unique(torch.round(q8 / scale)).numel() <= 256
+    # 8 bits: 256 levels k * max / 255, k = 0..255, the map's max itself among them.
+    steps = (q8 / scale).double()
+    assert torch.allclose(steps, torch.round(steps), atol=1e-4)
+    assert torch.equal(q8.amax(dim=(-2, -1)), x.amax(dim=(-2, -1)))
+    ramp = torch.linspace(0.0, 1.0, 1021).reshape(1, 1, 1, -1)
+    assert torch.unique(quantise(ramp, 8)).numel() == 256
     with pytest.raises(ValueError, match="bits_per_value"):
         quantise(x, 12)
     with pytest.raises(ConfigError, match="features.bits_per_value"):
@@ -254,10 +260,31 @@ def test_incremental_period_equals_dense_fusion_and_heads(detector):
         np.testing.assert_allclose(periods.det_loss, loss, rtol=1e-4, atol=1e-5)
 
 
-def test_incremental_heads_equal_the_dense_heads_cell_by_cell(detector):
+def _with_trained_norms(detector):
+    """A copy of ``detector`` whose trunk batch norms carry statistics and affine parameters
+    far from a fresh one's (mean 0, variance 1, gamma 1, beta 0), as training leaves them."""
+    trained = copy.deepcopy(detector)
+    gen = torch.Generator().manual_seed(11)
+    with torch.no_grad():
+        for block in trained.trunk:
+            norm = block[1]
+            n = norm.num_features
+            norm.running_mean.copy_(torch.randn(n, generator=gen))
+            norm.running_var.copy_(0.2 + 3 * torch.rand(n, generator=gen))
+            norm.weight.copy_(0.2 + 2 * torch.rand(n, generator=gen))
+            norm.bias.copy_(torch.randn(n, generator=gen))
+    return trained.eval()
+
+
+@pytest.mark.parametrize("norms", ["fresh", "trained"])
+def test_incremental_heads_equal_the_dense_heads_cell_by_cell(detector, norms):
     """IncrementalHeads after scattered cell updates (edges and corners included) equals the
-    detector's heads on the whole updated map; maps not updated keep their outputs."""
+    detector's heads on the whole updated map; maps not updated keep their outputs. With
+    trained batch-norm statistics too, so the folding must use all four of them."""
     from racooper_sumo.perception.model import IncrementalHeads
+
+    if norms == "trained":
+        detector = _with_trained_norms(detector)
 
     gen = torch.Generator().manual_seed(3)
     channels = detector.perception.head_channels
@@ -326,3 +353,71 @@ def test_configured_cell_size_must_fit_the_encoder():
     with pytest.raises(ValueError, match="positions_per_cell"):
         config = SimConfig()
         BevDetector(config.perception, dataclasses.replace(config.features, positions_per_cell=8))
+
+
+def _quantise_8_by_hand(features: np.ndarray) -> np.ndarray:
+    """8 bits a value: 256 levels k * max / 255 over each map channel's [0, max]."""
+    scale = np.maximum(features.max(axis=(-2, -1), keepdims=True), 1e-12) / np.float32(255)
+    return np.clip(np.round(features / scale), 0, 255).astype(np.float32) * scale
+
+
+def test_the_period_fuses_the_features_as_quantised_for_their_bits(detector):
+    """At Q = 8 bits the RSU fuses the CAVs' features as 8-bit values arrive, not the float32
+    it encoded: its heads after a step equal the dense heads on the hand-quantised stack."""
+    overrides = {
+        "features": {"bits_per_value": 8},
+        "perception": {"sparse_confidence_threshold": 0.0},  # the random detector: cells to send
+    }
+    periods, encoded = _tiny_periods(detector, 1, overrides=overrides)
+    want = _quantise_8_by_hand(encoded.cav_features.numpy())
+    assert not np.allclose(want, encoded.cav_features.numpy(), atol=1e-4)
+    np.testing.assert_allclose(periods.cav_features.numpy(), want, atol=1e-5)
+    periods.step(np.array([[0, 1, 0, 1]]), np.zeros((1, 4), dtype=np.int64))
+    assert periods.selection.sent.any()
+    with torch.no_grad():
+        dense = detector.heads(
+            max_fusion(
+                encoded.rsu_features, torch.from_numpy(want).float(), periods.selection.sent,
+                periods.cav_mask,
+            )
+        )  # fmt: skip
+    assert torch.allclose(periods.last_head.cls_logits, dense.cls_logits, atol=1e-4)
+    assert torch.allclose(periods.last_head.reg, dense.reg, atol=1e-4)
+
+
+def test_cav_slots_for_traffic_follow_its_rule():
+    """``nearest`` fills the slots with the nearest vehicles in range whoever is connected;
+    ``connected`` with connected ones only (none at a penetration of 1e-9)."""
+    ids, xy = ["far", "near", "mid", "out"], [(40.0, 0.0), (5.0, 0.0), (0.0, 20.0), (300.0, 0.0)]
+    snapshot = make_snapshot(ids, xy)
+    traffic = TrafficConfig(cav_penetration=1e-9, cav_range_m=100.0)
+    nearest = CavSlots.for_traffic(dataclasses.replace(traffic, cav_rule="nearest"), 3, 0)
+    connected = CavSlots.for_traffic(traffic, 3, 0)
+    picked = nearest.update(snapshot, (0.0, 0.0))
+    assert sorted(picked.ids.tolist()) == ["far", "mid", "near"]
+    assert connected.update(snapshot, (0.0, 0.0)).mask.tolist() == [False] * 3
+
+
+def test_regime_paired_differences_are_a_minus_b_over_common_seeds():
+    import pandas as pd
+    from scipy import stats
+
+    from racooper_sumo.regime import paired_differences
+
+    methods = pd.DataFrame(
+        {
+            "method": ["max_rate"] * 3 + ["random"] * 4,
+            "seed": [0, 1, 2, 0, 1, 2, 3],
+            "ap50": [0.8, 0.6, 0.7, 0.5, 0.5, 0.6, 0.9],
+            "ap70": [0.6, 0.4, 0.5, 0.4, 0.4, 0.4, 0.9],
+            "det_loss": [1.0, 1.2, 1.1, 1.5, 1.4, 1.6, 0.1],
+        }
+    )
+    row = paired_differences(methods, pairs=(("max_rate", "random"),)).iloc[0]
+    diffs = np.array([0.3, 0.1, 0.1])  # seeds 0-2 only; seed 3 ran one method
+    half = stats.t.ppf(0.975, 2) * diffs.std(ddof=1) / np.sqrt(3)
+    assert (row["a"], row["b"], row["seeds"]) == ("max_rate", "random", 3)
+    assert row["ap50"] == pytest.approx(diffs.mean())
+    assert row["ap50_ci95"] == pytest.approx(half)
+    assert row["ap70"] == pytest.approx(np.mean([0.2, 0.0, 0.1]))
+    assert row["det_loss"] == pytest.approx(np.mean([-0.5, -0.2, -0.5]))

@@ -159,3 +159,50 @@ def test_training_benchmark_accounts_for_the_whole_run(quick_config, tiny_record
     assert figures.steps_per_s > 0
     assert all(share >= 0 for share in shares) and sum(shares) == pytest.approx(1.0)
     assert figures.period_share > 0 and figures.start_share > 0 and figures.learner_share > 0
+
+
+@pytest.mark.parametrize(
+    ("change", "fragment"),
+    [
+        ({"observation": "older_layout"}, "observation older_layout vs"),
+        ({"power_levels_dbm": (23.0, 10.0, -100.0)}, "power levels [23, 10, -100] dBm"),
+        ({"power_levels_dbm": (23.0, 10.5)}, "power levels [23, 10.5] dBm"),
+        ({"num_rbs": 3}, "K=3"),
+    ],
+)
+def test_policy_check_refuses_another_layout_or_other_power_levels(change, fragment):
+    from racooper_sumo.config import ChannelConfig
+    from racooper_sumo.rl.policies import check_spec, config_spec
+
+    channel = ChannelConfig()
+    check_spec(config_spec(channel), channel, "policy.pt")  # its own spec passes
+    spec = config_spec(channel)._replace(**change)
+    with pytest.raises(ValueError, match="policy.pt: trained for") as caught:
+        check_spec(spec, channel, "policy.pt")
+    assert fragment in str(caught.value)
+
+
+def test_train_reward_option_sets_the_reward_trained_on(
+    tiny_recording, tmp_path, monkeypatch, capsys
+):
+    """`train --reward det_drop` trains on that reward, not the default Eq. 21."""
+    import racooper_sumo.rl.train as train_module
+    from racooper_sumo.cli import main
+
+    seen = {}
+
+    class Trained:
+        episodes_done = 2
+
+    def fake_train(config, *args, **kwargs):
+        seen["reward"] = config.reward.kind
+        return Trained()
+
+    monkeypatch.setattr(train_module, "train_racooper", fake_train)
+    code = main(
+        ["train", "--data", str(tiny_recording), "--reward", "det_drop", "--episodes", "2",
+         "--envs", "1", "--val-frames", "2", "--test-frames", "3",
+         "--out", str(tmp_path / "p.pt"), "--log-dir", str(tmp_path / "log")]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    assert seen == {"reward": "det_drop"}
