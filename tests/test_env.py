@@ -5,6 +5,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 from gymnasium.utils.env_checker import check_env
 
 from racooper_sumo.rl.env import ENV_ID, BatchedRACooperEnv, RACooperEnv
@@ -41,6 +42,12 @@ def test_rgb_array_render_passes_check_env_and_shows_the_rsu_confidence(
         assert image.dtype == np.uint8 and image.shape == (*confidence.shape, 3)
         assert (image == image[:, :, :1]).all()  # grey
         np.testing.assert_allclose(image[:, :, 0] / 255.0, confidence, atol=0.5 / 255 + 1e-6)
+        # A map spanning [0, 1]: 0 black, 1 white, the steps between rounded to nearest.
+        ramp = np.linspace(0.0, 1.0, confidence.size).reshape(confidence.shape)
+        env._batched.periods.rsu_confidence[0] = torch.from_numpy(ramp)
+        grey = env.render()[:, :, 0].astype(np.int64)
+        assert grey.min() == 0 and grey.max() == 255
+        assert np.abs(grey - ramp * 255).max() <= 0.5 + 1e-4
     finally:
         env.close()
     with pytest.raises(ValueError, match="render_mode='human': unknown; known: rgb_array"):
