@@ -256,7 +256,7 @@ class FeatureConfig:
     C Q = 16,384 bits a cell. The fine map and its width are what the RSU's max fusion reads,
     position by position and channel by channel (`perception.model`); a test holds the bits
     charged equal to the bits of the tensor block fused for a cell. The choice of this size
-    from measurements of the regime is in the README ("What a cell costs").
+    from measurements of the regime is in docs/perception.md ("What a cell costs").
 
     ``carry_partial_cells``: the part of B_m(t) below a whole cell is kept and added to the next
     step's budget (a cell may take several steps to send). The paper floors B_m(t) every step

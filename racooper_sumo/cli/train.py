@@ -145,7 +145,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--reward",
         choices=REWARD_KINDS,
         help="reward of a step (reward.kind): paper (Eq. 21, default), normalised, value_rate "
-        "or det_drop (see README, 'Reward variants')",
+        "or det_drop (see docs/training.md)",
     )
     train.add_argument(
         "--preset",

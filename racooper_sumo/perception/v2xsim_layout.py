@@ -21,7 +21,7 @@ Format (``format`` of the provenance): version 2 stores every scene's voxels, on
 ``format.voxels.grid`` (`bev.VoxelGrid`: half extent, voxel sizes, z range, counts) of the
 recording's perception configuration, and the clouds only where ``format.points`` (``record
 --points``): 0.135 MB a frame at the defaults (102,400 bytes of voxels for 5 agents of
-10 x 128 x 128, about 32 kB of tables), 2.9 MB with the clouds (README "Recordings"). A
+10 x 128 x 128, about 32 kB of tables), 2.9 MB with the clouds (docs/recordings.md). A
 recording without ``format`` (version 1) has clouds only. The sample_data records are the same
 either way (their ``filename`` names the cloud, absent without ``--points``). Readers take a
 frame's voxels from the voxel file when its grid is the configuration's (`LoadedFrame.voxels`,

@@ -116,7 +116,7 @@ HPPO_PRESETS: dict[str, dict[str, Any]] = {
 (validation return 76.16 after 4000 episodes). ``large_batch``: an update every 50 episodes
 (2000 transitions), 10 passes over 8 minibatches, actor lr 3e-4; less noisy gradients keep the
 policy exploring longer and reach 78.47 after 4000 episodes. The shipped policy is
-``large_batch`` (docs/results.md, "Convergence")."""
+``large_batch`` (docs/history.md, "Convergence")."""
 
 DEFAULT_PRESET = "large_batch"
 
