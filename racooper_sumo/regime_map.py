@@ -5,9 +5,9 @@ A *scene* is one value of each lever (`LEVERS`): the RSU-centred perception rang
 bodies, and where the RSU's LiDAR is mounted. Stage 1 measures every scene's bounds (the RSU
 alone, all features fused, every sendable cell fused) on live SUMO periods, without a channel.
 Stage 2 runs the allocating methods on the same perceived periods under each rate model and
-bandwidth (`CONDITIONS`) and a 100 ms period at 3 MHz, for the scenes `choose_default` reaches
-(the rule of docs/results.md, "the regime map and the rule that chooses the default"): those that pass the bounds, in the rule's
-order, until one passes everything.
+bandwidth (`conditions`) and a 100 ms period at 3 MHz, for the scenes the rule reaches
+(docs/results.md, "the regime map and the rule that chooses the default"): those that pass
+the bounds, in the rule's order, until a candidate meets the whole rule (`evaluate_rule`).
 
 Every number equals what ``run`` prints for the same configuration, seed and gap: one SUMO run
 per (scene, seed, period), perceived once, then each channel condition replays those scenes
