@@ -17,6 +17,7 @@ from racooper_sumo.cli.arguments import (
 )
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import load_config, with_overrides
+from racooper_sumo.protocol import MAP_SEEDS
 from racooper_sumo.scenario import BUNDLED_NET
 
 
@@ -69,7 +70,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
             return 0
     available = ex.experiments(args.quick)
     names = list(available) if args.name == "all" else [args.name]
-    seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
+    first = args.first_seed or 0
+    seeds = list(range(first, first + (args.seeds if args.seeds else (1 if args.quick else 3))))
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
     for name in names:
         experiment = _chosen_points(available[name], args.x)
@@ -182,6 +184,10 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
         raise ValueError(f"--weights {args.weights}: not found; pass an existing detector file")
     seeds = list(range(args.seeds if args.seeds else (1 if args.quick else 3)))
     episodes = args.episodes if args.episodes else (3 if args.quick else 60)
+    if args.first_seed is not None:
+        raise UsageError(
+            "--first-seed: experiment regime uses seeds 0 .. --seeds - 1; drop --first-seed"
+        )
     if args.quick:
         warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
         config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
@@ -213,8 +219,8 @@ def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
         )
     if args.weights is not None and not Path(args.weights).is_file():
         raise UsageError(f"--weights {args.weights}: not found; pass an existing detector file")
-    first = args.first_seed
-    seeds = list(range(first, first + (args.seeds or (1 if args.quick else 5))))
+    first = MAP_SEEDS[0] if args.first_seed is None else args.first_seed
+    seeds = list(range(first, first + (args.seeds or (1 if args.quick else len(MAP_SEEDS)))))
     episodes = args.episodes or (1 if args.quick else 4)
     result = regime_map.run_map(
         args.net, args.weights, seeds, episodes, out, workers=args.workers,
@@ -322,8 +328,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     experiment.add_argument(
         "--first-seed",
         type=whole_number,
-        default=500,
-        help="regime-map only: its seeds are FIRST .. FIRST + --seeds - 1 (default 500)",
+        help="the seeds are FIRST .. FIRST + --seeds - 1 (sweeps: default 0, the test "
+        "protocol; regime-map: default 500; choosing a policy: 900, racooper_sumo.protocol)",
     )
     experiment.add_argument("--workers", type=positive_int, default=2, help="processes (2)")
     experiment.add_argument("--backend", choices=("local", "ray"), default="local")
