@@ -248,9 +248,10 @@ class FeatureConfig:
     """Size of what a CAV sends for one BEV cell (Eq. 13: C values of Q bits), which is what the
     RSU fuses for it.
 
-    Cells are the 2 m cells of the 32 x 32 confidence grid that selection works on (the heads'
-    resolution, V2X-Sim's coperception map size). Fusion runs on a finer map of ``channels``
-    channels, ``positions_per_cell`` positions under each cell (4: a 1 m map, 64 x 64); a cell
+    Cells are the 2 m cells of the 64 x 64 confidence grid that selection works on (the heads'
+    resolution, V2X-Sim's coperception cell size over the +-64 m default range; V2X-Sim's own
+    maps are 32 x 32 over +-32 m). Fusion runs on a finer map of ``channels`` channels,
+    ``positions_per_cell`` positions under each cell (4: a 1 m map, 128 x 128); a cell
     carries exactly its block of that map, ``values_per_cell`` = 128 x 4 = 512 values of
     ``bits_per_value`` Q = 32 bits (float32; 16 and 8 quantise what is sent and fused), so
     C Q = 16,384 bits a cell. The fine map and its width are what the RSU's max fusion reads,
@@ -264,8 +265,8 @@ class FeatureConfig:
     this False for the literal reading.
     """
 
-    grid_cells_x: int = 32
-    grid_cells_y: int = 32
+    grid_cells_x: int = 64
+    grid_cells_y: int = 64
     channels: int = 128
     positions_per_cell: int = 4
     bits_per_value: int = 32
@@ -404,6 +405,11 @@ class TrafficConfig:
 class PerceptionConfig:
     """Sensors, BEV grid and detector settings (DESIGN.md "Perception defaults").
 
+    The default range, +-64 m (V2X-Sim's vehicle-ego maps are +-32 m), is the regime map's
+    choice by the rule committed before it ran (docs/results.md, "the regime map and the rule
+    that chooses the default"): at +-32 m the CAVs added 4-7 AP@0.5 to the RSU alone, at +-64 m
+    19.7 +- 7.5.
+
     The grid is centred on the RSU: x, y in [-grid_half_extent_m, grid_half_extent_m] in the
     RSU frame (world axes, origin at the junction centre, z above the ground). Points are
     voxelised at ``voxel_xy_m`` x ``voxel_z_m`` over [z_min_m, z_max_m]; the encoder reduces the
@@ -415,7 +421,7 @@ class PerceptionConfig:
     DAIR-V2X infrastructure frame). The channel's RSU antenna stays at the junction centre.
     """
 
-    grid_half_extent_m: float = 32.0
+    grid_half_extent_m: float = 64.0
     z_min_m: float = -0.5
     z_max_m: float = 4.5
     voxel_xy_m: float = 0.5

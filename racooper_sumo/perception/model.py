@@ -1,16 +1,16 @@
 """BEV detector: encoder Gamma_theta (Eq. 1), fusion Gamma_phi (Eq. 9), heads Gamma_c / Gamma_r.
 
 Encoder: V2X-Sim-style occupancy input (one channel per height bin, 0.5 m voxels over the
-64 m x 64 m RSU grid, 128 x 128) reduced to a 1 m map of ``FeatureConfig.channels`` (C = 128)
-channels, 64 x 64. Its output passes a ReLU, so features are >= 0. The occupancy encoder is
-chosen over PointPillars because it needs no point-wise network and trains in minutes on a CPU;
-V2X-Sim's own benchmark detector uses the same input.
+RSU grid: 256 x 256 over the default 128 m x 128 m) reduced to a 1 m map of
+``FeatureConfig.channels`` (C = 128) channels, 128 x 128. Its output passes a ReLU, so features
+are >= 0. The occupancy encoder is chosen over PointPillars because it needs no point-wise
+network and trains in minutes on a CPU; V2X-Sim's own benchmark detector uses the same input.
 
-Cells: selection works on the 2 m cells of the 32 x 32 confidence grid (the heads' resolution,
-V2X-Sim's coperception map size). A cell carries the s x s positions of the fine map under it
-(``FeatureConfig.positions_per_cell`` = s^2 = 4 at 1 m): the encoder's output is rearranged
-space-to-depth (`torch.nn.functional.pixel_unshuffle`) so that F_m is [C s^2, 32, 32] and one
-cell of F_m is exactly what the CAV sends for it, ``values_per_cell`` = C s^2 = 512 values.
+Cells: selection works on the 2 m cells of the confidence grid (the heads' resolution, V2X-Sim's
+coperception cell size; 64 x 64 by default). A cell carries the s x s positions of the fine map
+under it (``FeatureConfig.positions_per_cell`` = s^2 = 4 at 1 m): the encoder's output is
+rearranged space-to-depth (`torch.nn.functional.pixel_unshuffle`) so that F_m is [C s^2, H, W]
+and one cell of F_m is exactly what the CAV sends for it, ``values_per_cell`` = C s^2 = 512 values.
 Fusion reads all of them: the element-wise max runs per fine position and channel.
 
 Heads on a (fused) map: a per-cell 1x1 reduction of the C s^2 values to
