@@ -29,6 +29,7 @@ bench: $(STAMP)
 
 scenario: $(STAMP)
 	$(BIN)/racooper-sumo scenario build --sources sumo_scenarios/intersection --out $(NET)
+	$(BIN)/racooper-sumo scenario build --sources sumo_scenarios/grid --out sumo_scenarios/grid/grid.net.xml
 
 clean:
 	rm -rf results .pytest_cache

@@ -7,7 +7,9 @@ coordinates [m]; the bundled nets are built with ``--offset.disable-normalizatio
 junction sits at the origin.
 
 The RSU junction is the non-internal junction with the most incoming edges (ties: lowest id);
-on a net with a single crossing that is the crossing.
+on a net with a single crossing that is the crossing. A city of RSUs (`rsu_junction_ids`) stands
+at a list of junctions, or at every crossing (a junction with at least
+``CROSSING_MIN_INCOMING`` incoming edges; dead ends and bends are no crossings).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -94,6 +96,13 @@ TURN_THRESHOLD_RAD = np.pi / 4
 U_TURN_THRESHOLD_RAD = 5 * np.pi / 6
 """|turn angle| above which a movement is a U-turn, which gets no traffic."""
 
+CROSSING_MIN_INCOMING = 3
+"""Incoming edges a junction needs to be a crossing (a T or more): RSU sites of ``all``, and
+the junctions a city's traffic turns at (`mobility.route_rates_per_s`)."""
+
+ALL_RSU_JUNCTIONS = "all"
+"""``--rsu-junction`` / ``traffic.rsu_junction`` value for an RSU at every crossing."""
+
 
 @dataclass(frozen=True)
 class ScenarioInfo:
@@ -104,6 +113,9 @@ class ScenarioInfo:
     ``incoming_edges`` / ``outgoing_edges``: ids of the edges entering / leaving the RSU junction,
     sorted. ``bounds_m``: the net's bounding box ``(x_min, y_min, x_max, y_max)`` [m].
     ``movements``: the connected, non-U-turn ways through the RSU junction, sorted.
+    ``crossing_movements``: the same for every crossing of the net (`CROSSING_MIN_INCOMING`),
+    by junction id. ``edge_from_node`` / ``edge_to_node``: the junctions at either end of every
+    non-internal edge.
     """
 
     net_path: Path
@@ -117,6 +129,9 @@ class ScenarioInfo:
     buildings: tuple[Building, ...]
     bounds_m: tuple[float, float, float, float]
     movements: tuple[Movement, ...]
+    crossing_movements: dict[str, tuple[Movement, ...]] = field(default_factory=dict)
+    edge_from_node: dict[str, str] = field(default_factory=dict)
+    edge_to_node: dict[str, str] = field(default_factory=dict)
 
 
 def sumo_home() -> Path:
@@ -167,6 +182,42 @@ def candidate_junctions(net) -> list:
     first, ties by id: the first is the default RSU junction."""
     nodes = [n for n in net.getNodes() if n.getType() != "internal" and n.getIncoming()]
     return sorted(nodes, key=lambda n: (-len(n.getIncoming()), n.getID()))
+
+
+def crossing_junctions(net) -> list:
+    """The crossings among `candidate_junctions` (at least ``CROSSING_MIN_INCOMING`` incoming
+    edges), in the same order."""
+    return [n for n in candidate_junctions(net) if len(n.getIncoming()) >= CROSSING_MIN_INCOMING]
+
+
+def rsu_junction_ids(net_path: str | Path, spec: str | None = None) -> tuple[str, ...]:
+    """The junctions RSUs stand at for ``spec`` (``--rsu-junction``): "" or None, the default
+    junction alone; ``all``, every crossing sorted by id (the default junction alone on a net
+    without crossings); else a comma-separated list of junction ids, each an RSU candidate,
+    none twice, kept in the given order."""
+    net_path = Path(net_path)
+    net = _read_net(net_path)
+    spec = (spec or "").strip()
+    if not spec:
+        return (_rsu_junction(net, net_path).getID(),)
+    if spec == ALL_RSU_JUNCTIONS:
+        crossings = sorted(n.getID() for n in crossing_junctions(net))
+        return tuple(crossings) or (_rsu_junction(net, net_path).getID(),)
+    ids = [part.strip() for part in spec.split(",")]
+    if any(not part for part in ids):
+        raise ScenarioError(
+            f"--rsu-junction {spec}: an empty junction id in the list; pass ids separated by "
+            "single commas, e.g. C,N"
+        )
+    repeated = sorted({i for i in ids if ids.count(i) > 1})
+    if repeated:
+        raise ScenarioError(
+            f"--rsu-junction {spec}: junction {', '.join(repeated)} given twice; one RSU a "
+            "junction, list each once"
+        )
+    for junction_id in ids:
+        _rsu_junction(net, net_path, junction_id)
+    return tuple(ids)
 
 
 def _rsu_junction(net, net_path: Path, junction_id: str | None = None):
@@ -299,6 +350,7 @@ def load_scenario(
     outgoing = sorted(junction.getOutgoing(), key=lambda e: e.getID())
     x_min, y_min, x_max, y_max = net.getBoundary()
     x_m, y_m = junction.getCoord()[:2]
+    crossings = sorted(crossing_junctions(net), key=lambda n: n.getID())
     return ScenarioInfo(
         net_path=net_path,
         junction_id=junction.getID(),
@@ -311,6 +363,9 @@ def load_scenario(
         buildings=buildings,
         bounds_m=(float(x_min), float(y_min), float(x_max), float(y_max)),
         movements=_movements(junction),
+        crossing_movements={n.getID(): _movements(n) for n in crossings},
+        edge_from_node={e.getID(): e.getFromNode().getID() for e in edges},
+        edge_to_node={e.getID(): e.getToNode().getID() for e in edges},
     )
 
 

@@ -27,12 +27,14 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
         print(f"  out {edge:<12} {info.lanes_per_edge[edge]} lanes")
     import sumolib
 
-    from racooper_sumo.scenario import candidate_junctions
+    from racooper_sumo.scenario import candidate_junctions, rsu_junction_ids
 
     candidates = candidate_junctions(sumolib.net.readNet(str(args.net)))
     print(f"candidates    {len(candidates)} junctions with incoming edges (most first):")
     for node in candidates[:20]:
         print(f"  {node.getID():<12} {len(node.getIncoming())} incoming edges")
+    city = rsu_junction_ids(args.net, "all")
+    print(f"rsu sites     {len(city)} with --rsu-junction all (the crossings): {', '.join(city)}")
     print(f"buildings     {len(info.buildings)}")
     for building in info.buildings:
         print(f"  {building.id:<12} height {building.height_m:.1f} m")
