@@ -135,6 +135,11 @@ class ChannelConfig:
     (TR 36.942 A.2 with ``truncated_alpha``, ``truncated_sinr_min_db``,
     ``truncated_se_max_bps_hz``; defaults its uplink values) or ``shannon`` (Eq. 12 as written,
     uncapped: 20-27 bit/s/Hz at this link budget, which no radio reaches).
+
+    Many RSUs (``--rsu-junction all``): ``reuse_factor`` N splits the RSUs into N bands
+    (`phy.interference.reuse_bands`; 1: every RSU on the same K RBs), and with
+    ``inter_cell_interference`` each RSU's SINR counts the CAVs of the other RSUs of its band
+    on each RB; off, the cells are independent (each RSU's numbers as if alone).
     """
 
     num_links: int = 4
@@ -159,8 +164,22 @@ class ChannelConfig:
     truncated_alpha: float = 0.4
     truncated_sinr_min_db: float = -10.0
     truncated_se_max_bps_hz: float = 2.0
+    inter_cell_interference: bool = True
+    reuse_factor: int = 1
 
     def __post_init__(self) -> None:
+        _require(
+            isinstance(self.reuse_factor, int)
+            and not isinstance(self.reuse_factor, bool)
+            and self.reuse_factor >= 1,
+            f"channel.reuse_factor={self.reuse_factor!r} must be a whole number >= 1 "
+            "(1: every RSU on the same RBs)",
+        )
+        _require(
+            isinstance(self.inter_cell_interference, bool),
+            f"channel.inter_cell_interference={self.inter_cell_interference!r} must be true "
+            "or false",
+        )
         _require(
             self.rate_model in RATE_MODELS,
             f"channel.rate_model={self.rate_model!r}: unknown; known: {', '.join(RATE_MODELS)}",
@@ -345,7 +364,11 @@ class TrafficConfig:
     vehicle_types: str = "v2x_sim"
     sumo_step_ms: int = 0
     rsu_junction: str = ""
-    """Id of the junction the RSU stands at; "" for the one with most incoming edges."""
+    """Id of the junction the RSU stands at; "" for the one with most incoming edges; ``all``
+    (an RSU at every crossing) or a comma-separated list of ids for a city of RSUs."""
+    handover_margin_db: float = 3.0
+    """Hysteresis of a CAV's association with many RSUs [dB]: it hands over when another RSU's
+    median large-scale gain beats its serving RSU's by this margin (`mobility.Association`)."""
 
     def __post_init__(self) -> None:
         _require(
@@ -363,6 +386,10 @@ class TrafficConfig:
             f"traffic.max_speed_kmh={self.max_speed_kmh} must be in (0, 200] km/h",
         )
         _require(self.warmup_s >= 0, f"traffic.warmup_s={self.warmup_s} must be >= 0")
+        _require(
+            self.handover_margin_db >= 0,
+            f"traffic.handover_margin_db={self.handover_margin_db} must be >= 0 [dB]",
+        )
         for name in ("turn_left_share", "turn_right_share", "truck_share", "bus_share"):
             value = getattr(self, name)
             _require(0 <= value <= 1, f"traffic.{name}={value} must be in [0, 1]")

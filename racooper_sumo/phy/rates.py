@@ -17,13 +17,20 @@ NO_RB = -1
 
 
 def received_sinr(
-    gain_lin: ArrayLike, rb_index: ArrayLike, power_w: ArrayLike, noise_w: ArrayLike
+    gain_lin: ArrayLike,
+    rb_index: ArrayLike,
+    power_w: ArrayLike,
+    noise_w: ArrayLike,
+    external_interference_w: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """SINR at the RSU of each link on the RB it uses (linear), paper Eq. (11)-(12).
 
-    ``SINR_m = P_m g_m^{k_m} / (I_m + sigma^2)`` with
+    ``SINR_m = P_m g_m^{k_m} / (I_m + E^{k_m} + sigma^2)`` with
     ``I_m = sum_{j != m, k_j = k_m} P_j g_j^{k_m}`` (Eq. 11): every other link on the same RB
-    interferes with the gain of its own uplink to the RSU on that RB (one receiver).
+    interferes with the gain of its own uplink to the RSU on that RB (one receiver). ``E^k``
+    is the power arriving at this RSU on RB k from links outside the M (the CAVs of other RSUs
+    on the same band, `phy.interference.inter_cell_interference_w`); without it, E = 0 and the
+    SINR is Eq. (11)-(12) as written.
 
     Args:
         gain_lin: channel power gain ``g_m^k = alpha_m |h_m^k|^2`` (Eq. 10, antenna gains and
@@ -31,6 +38,8 @@ def received_sinr(
         rb_index: RB of each link, integer, shape [..., M], in [0, K) or -1 (silent).
         power_w: transmit power of each link [W], shape [..., M] (or broadcastable).
         noise_w: noise power sigma^2 per RB [W], > 0, scalar or broadcastable to [..., M].
+        external_interference_w: E^k [W] >= 0, shape [..., K] (broadcastable with the leading
+            axes), or None for none.
 
     Returns:
         SINR, linear, shape [..., M] (leading axes of all inputs broadcast); 0 for a silent link.
@@ -59,6 +68,16 @@ def received_sinr(
     received_w = power_w[..., np.newaxis, :] * gain_on_rb_of  # [..., m, j]: P_j g_j^{k_m}
     interference_w = np.sum(np.where(same_rb_other, received_w, 0.0), axis=-1)
     signal_w = np.diagonal(received_w, axis1=-2, axis2=-1)
+    if external_interference_w is not None:
+        external_w = np.asarray(external_interference_w, dtype=np.float64)
+        if external_w.ndim < 1 or external_w.shape[-1] != num_rbs or np.any(~(external_w >= 0)):
+            raise ValueError(
+                f"received_sinr: expected external_interference_w >= 0 [W] of shape [..., "
+                f"{num_rbs}] (one value per RB), got shape {external_w.shape}; pass "
+                "phy.interference.inter_cell_interference_w(...) for this RSU"
+            )
+        # uses_rb's rows pick E^{k_m} for each link (0 for a silent one).
+        interference_w = interference_w + (uses_rb @ external_w[..., np.newaxis])[..., 0]
     sinr = signal_w / (interference_w + noise_w)
     return np.where(active, sinr, 0.0)
 
@@ -71,13 +90,15 @@ def link_rates_bps(
     rb_bandwidth_hz: ArrayLike,
     *,
     link: LinkModel,
+    external_interference_w: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Rate of each link [bit/s], ``R_m = W_B SE(SINR_m)``, paper Eq. (12).
 
     ``SE`` is the link abstraction ``link`` (`phy.link.spectral_efficiency`; pass
     ``ChannelConfig.link_model``): ``log2(1 + SINR)`` under ``shannon``, Eq. (12) as written.
     Each link uses at most one RB, so Eq. (12)'s sum over k has one term. Arguments as in
-    ``received_sinr``; ``rb_bandwidth_hz`` is W_B = B / K [Hz], > 0, scalar or broadcastable.
+    ``received_sinr`` (``external_interference_w``: the other RSUs' CAVs on each RB [W], shape
+    [..., K]); ``rb_bandwidth_hz`` is W_B = B / K [Hz], > 0, scalar or broadcastable.
 
     Returns:
         Rate [bit/s], shape [..., M]; 0 for a silent link.
@@ -88,7 +109,7 @@ def link_rates_bps(
             f"link_rates_bps: expected rb_bandwidth_hz > 0, got {rb_bandwidth_hz}; "
             "pass ChannelConfig.rb_bandwidth_hz (B / K, e.g. 1.5e6)"
         )
-    sinr = received_sinr(gain_lin, rb_index, power_w, noise_w)
+    sinr = received_sinr(gain_lin, rb_index, power_w, noise_w, external_interference_w)
     return rb_bandwidth_hz * spectral_efficiency(sinr, link)
 
 
