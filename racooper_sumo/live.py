@@ -1,5 +1,9 @@
 """Live scenes: SUMO snapshot -> CAV selection -> LiDAR scans -> frozen-backbone features.
 
+`LiveScenes` perceives around one RSU; `CityScenes` around many RSUs on the same SUMO run,
+each with its own grid and M CAV slots, every CAV associated with one RSU at a time
+(`phy.association.Association`), all RSUs encoded in one batched backbone forward.
+
 The one pipeline from traffic to what a period needs, shared by the evaluation
 (`rl.evaluate.run_episodes`), the live RL environment (`rl.env.LiveFrames`) and the benchmarks.
 The channel is not part of it: the evaluation draws one channel per period for every method, the
@@ -8,6 +12,7 @@ environment one per episode (`phy.period_channel.draw_period_channel`).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 from typing import NamedTuple
@@ -24,7 +29,9 @@ from racooper_sumo.perception.synthetic import (
     frame_points_in_rsu_frame,
     gt_boxes_rsu_bev,
 )
+from racooper_sumo.phy.association import Association
 from racooper_sumo.phy.channel import V2IChannel
+from racooper_sumo.scenario import load_scenario
 
 
 class LiveScene(NamedTuple):
@@ -80,40 +87,10 @@ class LiveScenes:
 
     def next(self, advance_s: float) -> LiveScene:
         """Advance SUMO by ``advance_s`` seconds and perceive the snapshot reached."""
-        config = self.config
         snapshot = self.mobility.advance(advance_s)
         selection = self.slots.update(snapshot, self.mobility.rsu_xy_m)
-        index = np.where(selection.mask, selection.indices, 0)
-
-        def pick(values: np.ndarray) -> np.ndarray:
-            if len(values) == 0:
-                return np.zeros(len(selection.mask))
-            return np.where(selection.mask, values[index], 0.0)
-
-        start = time.perf_counter()
-        frame = self.sensors.perceive(snapshot, selection, self.rng)
-        lidar_s = time.perf_counter() - start
-        start = time.perf_counter()
-        gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
-        sample = frame_sample(
-            frame_points_in_rsu_frame(frame), frame.present, gt, config.perception
-        )
-        with torch.no_grad():
-            encoded = encode_batch(self.detector, [sample])
-        return LiveScene(
-            snapshot,
-            selection,
-            list(selection.ids),
-            pick(snapshot.x_m),
-            pick(snapshot.y_m),
-            pick(snapshot.speed_mps),
-            selection.mask.copy(),
-            encoded,
-            gt,
-            lidar_s,
-            time.perf_counter() - start,
-            self.mobility.rsu_xy_m,
-        )
+        part = _scan(self.config, self.sensors, snapshot, selection, self.rng)
+        return _perceived([part], self.detector, self.config)[0]
 
     def begin_period(self, channel: V2IChannel, scene: LiveScene) -> None:
         """Update ``channel``'s large-scale state to the scene's CAVs."""
@@ -125,6 +102,159 @@ class LiveScenes:
         self.mobility.close()
 
     def __enter__(self) -> LiveScenes:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+class _Scanned(NamedTuple):
+    """One RSU's scene before the backbone: the sample it feeds and what the scene keeps."""
+
+    snapshot: VehicleSnapshot
+    selection: CavSelection
+    sample: object
+    gt_boxes: np.ndarray
+    lidar_s: float
+    encode_s: float
+    rsu_xy_m: tuple[float, float]
+
+
+def _scan(
+    config: SimConfig,
+    sensors: SceneSensors,
+    snapshot: VehicleSnapshot,
+    selection: CavSelection,
+    rng: np.random.Generator,
+) -> _Scanned:
+    """Scan the snapshot from the RSU of ``sensors`` and its CAV slots; voxelise the frame."""
+    start = time.perf_counter()
+    frame = sensors.perceive(snapshot, selection, rng)
+    lidar_s = time.perf_counter() - start
+    start = time.perf_counter()
+    gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
+    sample = frame_sample(frame_points_in_rsu_frame(frame), frame.present, gt, config.perception)
+    rsu_xy_m = sensors.scenario.rsu_xy_m
+    return _Scanned(snapshot, selection, sample, gt, lidar_s, time.perf_counter() - start, rsu_xy_m)
+
+
+def _perceived(parts: list[_Scanned], detector: BevDetector, config: SimConfig) -> list[LiveScene]:
+    """The scenes of ``parts``, their samples encoded in one batched backbone forward."""
+    start = time.perf_counter()
+    with torch.no_grad():
+        encoded = encode_batch(detector, [p.sample for p in parts])
+    encode_share_s = (time.perf_counter() - start) / len(parts)
+    scenes = []
+    for row, part in enumerate(parts):
+        selection, snapshot = part.selection, part.snapshot
+        pick = _slot_values(selection)
+        scenes.append(
+            LiveScene(
+                snapshot,
+                selection,
+                list(selection.ids),
+                pick(snapshot.x_m),
+                pick(snapshot.y_m),
+                pick(snapshot.speed_mps),
+                selection.mask.copy(),
+                EncodedBatch(*(t[row : row + 1] for t in encoded)) if len(parts) > 1 else encoded,
+                part.gt_boxes,
+                part.lidar_s,
+                part.encode_s + encode_share_s,
+                part.rsu_xy_m,
+            )
+        )
+    return scenes
+
+
+def _slot_values(selection: CavSelection):
+    """A function from a snapshot array [N] to its values per CAV slot [M], 0 where padded."""
+    index = np.where(selection.mask, selection.indices, 0)
+
+    def pick(values: np.ndarray) -> np.ndarray:
+        if len(values) == 0:
+            return np.zeros(len(selection.mask))
+        return np.where(selection.mask, values[index], 0.0)
+
+    return pick
+
+
+class CityScene(NamedTuple):
+    """One period of a city: a `LiveScene` per RSU, and the handovers that led to it."""
+
+    scenes: list[LiveScene]
+    handovers: np.ndarray
+    """Connected vehicles handed over into each RSU since the previous period. Shape [R]."""
+
+
+class CityScenes:
+    """Many RSUs on one SUMO run (libsumo: one per process), perceived on demand.
+
+    RSU r stands at junction ``junction_ids[r]``, with its own scenario (grid centred on it),
+    LiDAR noise stream ``lidar_rngs[r]`` and M CAV slots. Each period every vehicle is
+    associated with one RSU (`phy.association.Association`, hysteresis
+    ``traffic.handover_margin_db``) and may hold a slot only there, so a CAV is served by one
+    RSU at a time and leaves its slot when it hands over. The connected vehicles are the same
+    for every RSU (one draw per vehicle id). With one RSU every vehicle is associated with it,
+    and the scenes are `LiveScenes`' own.
+    """
+
+    def __init__(
+        self,
+        config: SimConfig,
+        net_path: str | Path,
+        junction_ids: tuple[str, ...],
+        detector: BevDetector,
+        sumo_seed: int,
+        lidar_rngs: list[np.random.Generator],
+    ) -> None:
+        if len(lidar_rngs) != len(junction_ids) or not junction_ids:
+            raise ValueError(
+                f"CityScenes: expected one LiDAR generator per RSU ({len(junction_ids)}), got "
+                f"{len(lidar_rngs)}"
+            )
+        self.config = config
+        self.detector = detector
+        self.junction_ids = tuple(junction_ids)
+        traffic = dataclasses.replace(config.traffic, rsu_junction=junction_ids[0])
+        self.mobility = SumoMobility(
+            net_path, traffic, config.timing.period_s, seed=sumo_seed
+        ).start()
+        self.sensors = []
+        for junction in junction_ids:
+            scenario = load_scenario(net_path, rsu_junction=junction)
+            self.sensors.append(SceneSensors(scenario, config.perception))
+        self.rsu_xy_m = np.array([s.scenario.rsu_xy_m for s in self.sensors])
+        """RSU positions [m], shape [R, 2]."""
+        self.slots = [
+            CavSlots.for_traffic(traffic, config.channel.num_links, sumo_seed) for _ in junction_ids
+        ]
+        self.association = Association(
+            self.rsu_xy_m,
+            config.traffic.handover_margin_db,
+            config.channel.rsu_height_m,
+            config.channel.vehicle_height_m,
+        )
+        self.rngs = lidar_rngs
+
+    def next(self, advance_s: float) -> CityScene:
+        """Advance SUMO by ``advance_s`` seconds; associate, select and perceive every RSU."""
+        snapshot = self.mobility.advance(advance_s)
+        connected = self.slots[0].connected(snapshot)
+        serving, handovers = self.association.update(
+            snapshot.ids, snapshot.x_m, snapshot.y_m, counted=connected
+        )
+        parts = []
+        for r, (sensors, slots) in enumerate(zip(self.sensors, self.slots, strict=True)):
+            eligible = serving == r if len(self.sensors) > 1 else None
+            selection = slots.update(snapshot, tuple(self.rsu_xy_m[r]), eligible)
+            parts.append(_scan(self.config, sensors, snapshot, selection, self.rngs[r]))
+        return CityScene(_perceived(parts, self.detector, self.config), handovers)
+
+    def close(self) -> None:
+        self.mobility.close()
+
+    def __enter__(self) -> CityScenes:
         return self
 
     def __exit__(self, *exc_info: object) -> None:

@@ -134,18 +134,23 @@ def select_cavs(
     rsu_xy_m: tuple[float, float],
     num_cavs: int,
     range_m: float,
+    eligible: np.ndarray | None = None,
 ) -> CavSelection:
     """The ``num_cavs`` vehicles nearest the RSU (2-D distance) within ``range_m`` [m].
 
     Slots are sorted by distance, ties by id; when fewer vehicles are in range the remaining
-    slots are padded (index -1, mask False, id "").
+    slots are padded (index -1, mask False, id ""). ``eligible`` [N] bool: the vehicles that
+    may take a slot (a city's: those associated with this RSU); default all.
     """
     if isinstance(num_cavs, bool) or not isinstance(num_cavs, (int, np.integer)) or num_cavs < 0:
         raise ValueError(f"num_cavs={num_cavs!r} must be a whole number >= 0")
     if not range_m > 0:
         raise ValueError(f"range_m={range_m!r} must be > 0 [m]")
     distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
-    in_range = np.flatnonzero(distance_m <= range_m)
+    in_range = distance_m <= range_m
+    if eligible is not None:
+        in_range &= eligible
+    in_range = np.flatnonzero(in_range)
     order = np.lexsort((snapshot.ids[in_range], distance_m[in_range]))
     chosen = in_range[order][:num_cavs]
     indices = np.full(num_cavs, -1, dtype=np.int64)
@@ -213,10 +218,23 @@ class CavSlots:
             num_slots, traffic.cav_range_m, traffic.cav_penetration, seed, rule=traffic.cav_rule
         )
 
-    def update(self, snapshot: VehicleSnapshot, rsu_xy_m: tuple[float, float]) -> CavSelection:
-        """The slots for ``snapshot`` (call once per period, in time order)."""
+    def connected(self, snapshot: VehicleSnapshot) -> np.ndarray:
+        """[N] bool: the snapshot's connected vehicles (every vehicle under ``nearest``)."""
         if self.rule == "nearest":
-            return select_cavs(snapshot, rsu_xy_m, self.num_slots, self.range_m)
+            return np.ones(snapshot.num_vehicles, dtype=bool)
+        return connected_share_draw(snapshot.ids, self.seed) < self.penetration
+
+    def update(
+        self,
+        snapshot: VehicleSnapshot,
+        rsu_xy_m: tuple[float, float],
+        eligible: np.ndarray | None = None,
+    ) -> CavSelection:
+        """The slots for ``snapshot`` (call once per period, in time order). ``eligible`` [N]
+        bool: the vehicles that may hold a slot (a city's: those associated with this RSU; a
+        vehicle that hands over leaves its slot); default all."""
+        if self.rule == "nearest":
+            return select_cavs(snapshot, rsu_xy_m, self.num_slots, self.range_m, eligible)
         distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
         in_range = distance_m <= self.range_m
         new = [v for v in snapshot.ids if v not in self._draw]
@@ -224,6 +242,8 @@ class CavSlots:
         self._draw = {v: self._draw[v] for v in snapshot.ids}  # forget vehicles that left
         draw = np.array([self._draw[v] for v in snapshot.ids])
         candidates = in_range & (draw < self.penetration)
+        if eligible is not None:
+            candidates &= eligible
         position = {v: i for i, v in enumerate(snapshot.ids)}
         slots = [v if v in position and candidates[position[v]] else "" for v in self.slot_ids]
         holding = np.isin(snapshot.ids, [v for v in slots if v])

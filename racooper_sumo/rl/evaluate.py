@@ -321,10 +321,46 @@ def _allocate_period(
     """Every allocating method through the T steps of one period, batched; with ``trace``, one
     dict per method, step and CAV is appended (rate and remaining value v_m^t before the step)."""
     num = len(allocating)
-    periods.start(range(num), [period] * num, _repeat(encoded, num), [gt] * num)
-    for name in allocating:
-        allocators[name].reset(method_rng(method_seq, base["episode"], name))
-    num_links = period.link_mask.shape[0]
+    rows, final = _allocate_envs(
+        periods,
+        [allocators[name] for name in allocating],
+        list(allocating),
+        [period] * num,
+        _repeat(encoded, num),
+        [gt] * num,
+        [method_rng(method_seq, base["episode"], name) for name in allocating],
+        [base] * num,
+        trace,
+    )
+    for env, name in enumerate(allocating):
+        detections[name].append(final[env])
+    return rows
+
+
+def _allocate_envs(
+    periods: CollaborativePeriods,
+    env_allocators: Sequence[Allocator],
+    env_names: Sequence[str],
+    channels: Sequence[PeriodChannel],
+    encoded: EncodedBatch,
+    gts: Sequence[np.ndarray],
+    rngs: Sequence[np.random.Generator],
+    bases: Sequence[dict],
+    trace: list[dict] | None = None,
+    interference: Callable[[int, np.ndarray, np.ndarray], np.ndarray] | None = None,
+) -> tuple[list[dict], list[np.ndarray]]:
+    """The T steps of one period for E environments in lockstep, env e run by
+    ``env_allocators[e]`` (method ``env_names[e]``) on ``channels[e]`` and row e of
+    ``encoded``; returns one episodes.csv row per env and its final detections.
+
+    ``interference(step, rb_index [E, M], power_index [E, M])``: the other RSUs' power on each
+    RB at each env's RSU during the step, [E, T_s, K] (a city's envs step together so that each
+    hears what the others send at the same step); None: none."""
+    num = len(env_names)
+    periods.start(range(num), list(channels), encoded, list(gts))
+    for allocator, rng in zip(env_allocators, rngs, strict=True):
+        allocator.reset(rng)
+    num_links = channels[0].link_mask.shape[0]
     done = np.zeros(num, dtype=bool)
     steps_run = np.zeros(num, dtype=np.int64)
     rate_sum = np.zeros(num)
@@ -332,18 +368,19 @@ def _allocate_period(
     start_loss = periods.det_loss.copy()
     rate_cav = np.zeros((num, num_links))
     cells = np.zeros((num, num_links))
-    for _ in range(periods.steps):
+    for step in range(periods.steps):
         contexts = periods.contexts()
         rb = np.empty((num, num_links), dtype=np.int64)
         power = np.zeros((num, num_links), dtype=np.int64)
-        for env, name in enumerate(allocating):
-            allocation = allocators[name].allocate(contexts[env])
+        for env, allocator in enumerate(env_allocators):
+            allocation = allocator.allocate(contexts[env])
             rb[env], power[env] = allocation.rb_index, allocation.power_index
         rb[done] = NO_RB  # a finished period sends nothing more
         value_before = periods.remaining_value().copy()
-        result = periods.step(rb, power)
+        interference_w = None if interference is None else interference(step, rb, power)
+        result = periods.step(rb, power, interference_w)
         if trace is not None:
-            for env, name in enumerate(allocating):
+            for env, name in enumerate(env_names):
                 for m in range(num_links):
                     trace.append(
                         {
@@ -367,12 +404,11 @@ def _allocate_period(
     wanted, delivered = periods.wanted_delivered(WANTED_GAIN)
     final = periods.detections()
     rows = []
-    for env, name in enumerate(allocating):
-        detections[name].append(final[env])
+    for env, name in enumerate(env_names):
         run = max(int(steps_run[env]), 1)
         row = {
             "method": name,
-            **base,
+            **bases[env],
             "det_loss": float(periods.det_loss[env]),
             "cls_loss": float(periods.cls_loss[env]),
             "steps_run": int(steps_run[env]),
@@ -389,7 +425,7 @@ def _allocate_period(
         for m in range(num_links):
             row[f"delivered_cells_cav{m}"] = float(cells[env, m])
         rows.append(row)
-    return rows
+    return rows, final
 
 
 def summarize(result: RunResult) -> pd.DataFrame:

@@ -432,8 +432,16 @@ class CollaborativePeriods:
 
     # -- one decision step -----------------------------------------------------------
     @torch.no_grad()
-    def step(self, rb_index: np.ndarray, power_index: np.ndarray) -> StepResult:
-        """Apply one allocation per environment ([E, M] each) and advance every env one step."""
+    def step(
+        self,
+        rb_index: np.ndarray,
+        power_index: np.ndarray,
+        interference_w: np.ndarray | None = None,
+    ) -> StepResult:
+        """Apply one allocation per environment ([E, M] each) and advance every env one step.
+
+        ``interference_w``: power [W] other RSUs' CAVs put on each RB at each env's RSU during
+        the step's sub-steps, shape [E, T_s, K] (`phy.interference`); None: none (one RSU)."""
         rb_index = np.asarray(rb_index, dtype=np.int64)
         power_index = np.asarray(power_index, dtype=np.int64)
         value_before = self.remaining_value()
@@ -450,6 +458,7 @@ class CollaborativePeriods:
             self.noise_w,
             self.config.channel.rb_bandwidth_hz,
             link=self.link,
+            external_interference_w=interference_w,
         )  # [E, Ts, M]
         features = self.config.features
         capacity = self._capacity(rates, axis=1)
