@@ -226,6 +226,12 @@ def _rsu_junction(net, net_path: Path, junction_id: str | None = None):
         raise ScenarioError(f"SUMO net {net_path}: no junction has incoming edges")
     if not junction_id:
         return candidates[0]
+    if junction_id == ALL_RSU_JUNCTIONS or "," in junction_id:
+        raise ScenarioError(
+            f"--rsu-junction {junction_id}: this command runs one RSU; pass one junction id "
+            f"(see `racooper-sumo scenario info --net {net_path}`), or run many RSUs with "
+            f"`racooper-sumo run --net {net_path} --rsu-junction {junction_id}`"
+        )
     for node in candidates:
         if node.getID() == junction_id:
             return node

@@ -52,7 +52,7 @@ def finite_float(text: str) -> float:
     return value
 
 
-def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
+def add_sim_arguments(parser: argparse.ArgumentParser, many_rsus: bool = False) -> None:
     parser.add_argument(
         "--net",
         type=Path,
@@ -81,15 +81,16 @@ def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seed", type=whole_number, help="seed of every random stream, >= 0 (default 0)"
     )
-    add_rsu_junction(parser)
+    add_rsu_junction(parser, many=many_rsus)
 
 
-def add_rsu_junction(parser: argparse.ArgumentParser) -> None:
+def add_rsu_junction(parser: argparse.ArgumentParser, many: bool = False) -> None:
     parser.add_argument(
         "--rsu-junction",
-        metavar="ID",
+        metavar="IDS" if many else "ID",
         help="junction the RSU stands at (default: the one with most incoming edges; "
-        "`scenario info` lists them)",
+        "`scenario info` lists them)"
+        + ("; `all` (an RSU at every crossing) or a comma list (C,N) for a city" if many else ""),
     )
 
 
@@ -123,6 +124,16 @@ def check_net(path: Path, rsu_junction: str | None = None) -> None:
     if not path.is_file():
         raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
     load_scenario(path, rsu_junction=rsu_junction or None)
+
+
+def check_net_rsus(path: Path, rsu_junction: str | None = None) -> tuple[str, ...]:
+    """`check_net` for a command that runs many RSUs: the junction ids of ``rsu_junction``
+    (one id, ``all`` or a comma list; `scenario.rsu_junction_ids`), checked against the net."""
+    from racooper_sumo.scenario import rsu_junction_ids
+
+    if not path.is_file():
+        raise ScenarioError(f"--net {path}: not found; pass --net PATH to a SUMO .net.xml")
+    return rsu_junction_ids(path, rsu_junction)
 
 
 DATA_SPLITS = ("test", "val", "train", "all")

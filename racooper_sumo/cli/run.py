@@ -10,14 +10,14 @@ from racooper_sumo.cli.arguments import (
     UsageError,
     add_data_arguments,
     add_sim_arguments,
-    check_net,
+    check_net_rsus,
     finite_float,
     positive_int,
     resolve_data_arguments,
     sim_config,
 )
 from racooper_sumo.cli.output import OutputFolder
-from racooper_sumo.config import SimConfig
+from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.phy.link import describe as describe_link
 from racooper_sumo.scenario import BUNDLED_NET
 
@@ -57,8 +57,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = sim_config(args)
     resolve_data_arguments(args)
     frames = None
+    junction_ids: tuple[str, ...] = ()
     if args.data is None:
-        check_net(args.net, config.traffic.rsu_junction)
+        junction_ids = check_net_rsus(args.net, config.traffic.rsu_junction)
+        if len(junction_ids) == 1:
+            config = with_overrides(config, {"traffic": {"rsu_junction": junction_ids[0]}})
         gap_s = _whole_sumo_steps(args.gap_s, config)
     else:
         frames = _data_frames(args, config)
@@ -80,6 +83,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if frames is not None:
             return _run_data(args, out, config, frames, methods, learned, detector)
         episodes = LIVE_EPISODES if args.episodes is None else args.episodes
+        if len(junction_ids) > 1:
+            return _run_city(
+                args, out, config, junction_ids, methods, learned, detector, episodes, gap_s
+            )
         with tqdm(
             total=episodes, desc="periods", unit="period", disable=None, file=sys.stderr
         ) as bar:
@@ -102,17 +109,77 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 "or --density, or traffic.warmup_s in a --config file"
             )
         summary = summarize(result)
+        result.episodes.insert(0, "rsu", junction_ids[0])
+        summary.insert(0, "rsu", junction_ids[0])
         write_csv_atomic(result.episodes, out / "episodes.csv")
         write_csv_atomic(summary, out / "summary.csv")
+    print(_live_header(args, config, episodes, gap_s))
+    _print_summary(summary)
+    print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
+    return 0
+
+
+def _live_header(args: argparse.Namespace, config: SimConfig, episodes: int, gap_s: float) -> str:
     channel = config.channel
     gap_note = "" if gap_s == args.gap_s else f" (--gap-s {args.gap_s:g} in whole SUMO steps)"
-    print(
+    return (
         f"{episodes} periods of {config.timing.period_ms} ms on {args.net.name}, "
         f"{gap_s:g} s apart{gap_note}: "
         f"{channel.bandwidth_hz / 1e6:g} MHz over {channel.num_rbs} RBs, "
         f"{config.traffic.density_veh_per_h:g} veh/h/approach, "
         f"max {config.traffic.max_speed_kmh:g} km/h, fading {channel.fading_mode}, "
         f"rate model {describe_link(channel.link_model)}"
+    )
+
+
+def _run_city(
+    args: argparse.Namespace,
+    out: Path,
+    config: SimConfig,
+    junction_ids: tuple[str, ...],
+    methods: list[str],
+    learned,
+    detector,
+    episodes: int,
+    gap_s: float,
+) -> int:
+    """``run --rsu-junction all`` (or a list): every method at every RSU on one SUMO run."""
+    from tqdm import tqdm
+
+    from racooper_sumo.io import write_csv_atomic
+    from racooper_sumo.rl.city_evaluate import run_city_episodes, summarize_city
+
+    with tqdm(total=episodes, desc="periods", unit="period", disable=None, file=sys.stderr) as bar:
+        result = run_city_episodes(
+            config,
+            args.net,
+            junction_ids,
+            methods,
+            episodes,
+            detector,
+            extra_allocators=learned,
+            on_episode=lambda _: bar.update(),
+            gap_s=gap_s,
+        )
+    if not result.episodes["num_gt"].any():
+        raise ValueError(
+            f"no vehicle entered any RSU's grid in the {episodes} periods; raise --speed or "
+            "--density, or traffic.warmup_s in a --config file"
+        )
+    summary = summarize_city(result)
+    write_csv_atomic(result.episodes, out / "episodes.csv")
+    write_csv_atomic(summary, out / "summary.csv")
+    channel = config.channel
+    print(_live_header(args, config, episodes, gap_s))
+    bands = sorted(set(result.reuse_band.values()))
+    interference = (
+        "on" if channel.inter_cell_interference and len(bands) < len(junction_ids) else "off"
+    )
+    print(
+        f"{len(junction_ids)} RSUs ({', '.join(junction_ids)}), {channel.num_links} CAV slots "
+        f"each, reuse {channel.reuse_factor} ({len(bands)} band{'s' * (len(bands) > 1)} of "
+        f"{channel.num_rbs} RBs), inter-cell interference {interference}, handover margin "
+        f"{config.traffic.handover_margin_db:g} dB"
     )
     _print_summary(summary)
     print(f"wrote {args.out / 'summary.csv'} and {args.out / 'episodes.csv'}")
@@ -130,6 +197,7 @@ def _print_summary(summary) -> None:
     shown = [
         c
         for c in (
+            "rsu",
             "method",
             "ap50",
             "ap70",
@@ -138,6 +206,7 @@ def _print_summary(summary) -> None:
             "delivered_cells",
             "wanted_delivered_fraction",
             "det_loss",
+            "handovers",
         )
         if c in table
     ]
@@ -262,7 +331,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     run = commands.add_parser(
         "run", help="live SUMO periods (or recorded frames) through every allocation method"
     )
-    add_sim_arguments(run)
+    add_sim_arguments(run, many_rsus=True)
     run.add_argument(
         "--episodes",
         type=positive_int,
