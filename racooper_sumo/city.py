@@ -1,0 +1,243 @@
+"""The city as a multi-agent environment: a PettingZoo ParallelEnv whose agents are the RSUs.
+
+Each agent is one RSU of a city on one SUMO run (`live.CityScenes`), with the single-RSU
+environment's observation and action (`rl.env.RACooperEnv`): s_eta (Eq. 20) of its own M
+CAVs, float32 [3M + MK + 1], and MultiDiscrete([K] * M + [P] * M) (RB then power level per
+link). One perception period is one episode for every agent, all stepping together: at each
+step the CAVs of the other co-band RSUs interfere on the RBs they were given
+(`phy.interference`), so what one RSU hears depends on the others' actions. An agent whose
+period terminates (nothing left to send) or is truncated (T steps done) leaves ``agents``; the
+episode ends when none is left, and `reset` starts the next period.
+
+Per agent: ``rewards`` Eq. (21) of its own links, ``infos`` the unweighted ``reward_terms``
+(``rate`` [Mbit/s], ``det_loss_drop``), ``det_loss`` and ``handovers`` (connected vehicles
+handed over into the RSU before this period).
+
+    env = racooper_sumo.city.parallel_env(net="sumo_scenarios/grid/grid.net.xml")
+    observations, infos = env.reset(seed=0)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from racooper_sumo.config import SimConfig
+from racooper_sumo.live import CityScenes
+from racooper_sumo.perception.detector import EncodedBatch, load_detector
+from racooper_sumo.phy.channel import V2IChannel
+from racooper_sumo.phy.interference import CrossChannels, reuse_bands
+from racooper_sumo.phy.period_channel import draw_period_channel
+from racooper_sumo.rl.allocators import NO_RB
+from racooper_sumo.rl.city_evaluate import CROSS_STREAM, _interference_of, rsu_stream
+from racooper_sumo.rl.env import OBS_BOUND, VALUE_SCALE
+from racooper_sumo.rl.evaluate import _streams
+from racooper_sumo.rl.period import CollaborativePeriods, observation
+from racooper_sumo.scenario import ALL_RSU_JUNCTIONS, rsu_junction_ids
+
+
+class CityParallelEnv(ParallelEnv):
+    """RSUs of one SUMO run as PettingZoo agents (see the module docstring).
+
+    Args:
+        net: SUMO .net.xml (e.g. the bundled ``sumo_scenarios/grid/grid.net.xml``).
+        config: simulation configuration (default `SimConfig()`).
+        rsu_junction: ``all`` (an RSU at every crossing), a comma list of junction ids or one
+            id (`scenario.rsu_junction_ids`); the agents are named by these ids.
+        detector_path: frozen backbone weights (default: the shipped ones).
+        seed: seed of every stream until `reset` is given one (default ``config.seed``).
+    """
+
+    metadata = {"name": "racooper_city_v0", "render_modes": []}
+    render_mode = None
+
+    def __init__(
+        self,
+        net: str | Path,
+        config: SimConfig | None = None,
+        rsu_junction: str = ALL_RSU_JUNCTIONS,
+        detector_path: str | Path | None = None,
+        seed: int | None = None,
+    ) -> None:
+        self.config = config or SimConfig()
+        config = self.config
+        self.net = Path(net)
+        self.possible_agents = list(rsu_junction_ids(self.net, rsu_junction))
+        self.agents: list[str] = []
+        self.detector = load_detector(detector_path, config.perception, config.features)
+        m, k = config.channel.num_links, config.channel.num_rbs
+        p = len(config.channel.power_levels_dbm)
+        self._observation_space = spaces.Box(
+            -OBS_BOUND, OBS_BOUND, (3 * m + m * k + 1,), np.float32
+        )
+        self._action_space = spaces.MultiDiscrete([k] * m + [p] * m)
+        self._seed = config.seed if seed is None else int(seed)
+        self._city: CityScenes | None = None
+        self._periods: CollaborativePeriods | None = None
+        self._interference = None
+        self._handovers = np.zeros(len(self.possible_agents), dtype=np.int64)
+        self._step = 0
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.MultiDiscrete:
+        return self._action_space
+
+    # -- episodes ----------------------------------------------------------------------
+    def _restart(self, seed: int) -> None:
+        """(Re)start SUMO and every stream from ``seed``, as `run_city_episodes` lays them."""
+        self.close()
+        config, num_rsus = self.config, len(self.possible_agents)
+        timing = config.timing
+        streams = _streams(seed)
+        sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
+        self._channels = [
+            V2IChannel(
+                config.channel,
+                timing.substep_s,
+                np.random.default_rng(rsu_stream(streams.channel, r)),
+            )
+            for r in range(num_rsus)
+        ]
+        lidar = [np.random.default_rng(rsu_stream(streams.lidar, r)) for r in range(num_rsus)]
+        self._city = CityScenes(
+            config, self.net, tuple(self.possible_agents), self.detector, sumo_seed, lidar
+        )
+        bands = reuse_bands(self._city.rsu_xy_m, config.channel.reuse_factor)
+        self._cross = None
+        if config.channel.inter_cell_interference and len(set(bands.tolist())) < num_rsus:
+            cross_seq = np.random.SeedSequence(seed, spawn_key=(CROSS_STREAM,))
+            self._cross = CrossChannels(
+                config.channel,
+                num_rsus,
+                bands,
+                timing.substep_s,
+                [np.random.default_rng(s) for s in cross_seq.spawn(num_rsus)],
+            )
+        self._periods = CollaborativePeriods(
+            config,
+            self.detector,
+            num_rsus,
+            self._channels[0].power_levels_w,
+            self._channels[0].noise_w,
+        )
+        self._first = True
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start the next period at every RSU (``seed``: restart SUMO and every stream)."""
+        del options
+        if seed is not None or self._city is None:
+            self._restart(self._seed if seed is None else int(seed))
+        timing = self.config.timing
+        city_scene = self._city.next(0.0 if self._first else timing.period_s)
+        self._first = False
+        scenes = city_scene.scenes
+        self._handovers = city_scene.handovers
+        periods = []
+        for channel, scene in zip(self._channels, scenes, strict=True):
+            channel.begin_period(
+                scene.ids, scene.x_m, scene.y_m, scene.speed_mps, scene.rsu_xy_m, scene.mask
+            )
+            periods.append(
+                draw_period_channel(
+                    channel, scene.mask, timing.steps_per_period, timing.substeps_per_step
+                )
+            )
+        self._interference = None
+        if self._cross is not None:
+            self._cross.begin_period(
+                [v for scene in scenes for v in scene.ids],
+                np.concatenate([scene.x_m for scene in scenes]),
+                np.concatenate([scene.y_m for scene in scenes]),
+                np.concatenate([scene.speed_mps for scene in scenes]),
+                np.concatenate([scene.mask for scene in scenes]),
+                self._city.rsu_xy_m,
+            )
+            gains = self._cross.draw_period(timing.steps_per_period, timing.substeps_per_step)
+            self._interference = _interference_of(
+                gains, self._cross.interferes, self._channels[0].power_levels_w, 1
+            )
+        encoded = EncodedBatch(
+            *(torch.cat(parts) for parts in zip(*[s.encoded for s in scenes], strict=True))
+        )
+        self._periods.start(
+            range(len(scenes)), periods, encoded, [scene.gt_boxes for scene in scenes]
+        )
+        self._step = 0
+        self.agents = list(self.possible_agents)
+        infos = {a: {"handovers": int(self._handovers[r])} for r, a in enumerate(self.agents)}
+        return self._observations(), infos
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        contexts = self._periods.contexts()
+        return {
+            agent: np.clip(
+                observation(contexts[self.possible_agents.index(agent)], VALUE_SCALE),
+                -OBS_BOUND,
+                OBS_BOUND,
+            )
+            for agent in self.agents
+        }
+
+    def step(self, actions: dict[str, Any]):
+        """One decision step of every live agent; an agent without an action (or gone) sends
+        nothing. Returns PettingZoo's (observations, rewards, terminations, truncations, infos)
+        of the agents live before the step."""
+        if not self.agents:
+            return {}, {}, {}, {}, {}
+        m = self.config.channel.num_links
+        num_rsus = len(self.possible_agents)
+        rb = np.full((num_rsus, m), NO_RB, dtype=np.int64)
+        power = np.zeros((num_rsus, m), dtype=np.int64)
+        for r, agent in enumerate(self.possible_agents):
+            if agent in self.agents and agent in actions:
+                action = np.asarray(actions[agent], dtype=np.int64).reshape(-1)
+                if action.shape != (2 * m,) or not self._action_space.contains(action):
+                    raise ValueError(
+                        f"action of {agent}: expected {2 * m} integers, RBs in [0, "
+                        f"{self.config.channel.num_rbs}) then power levels in [0, "
+                        f"{len(self.config.channel.power_levels_dbm)}), got {action.tolist()}"
+                    )
+                rb[r], power[r] = action[:m], action[m:]
+        rb[~self._periods.cav_mask.numpy()] = NO_RB
+        interference_w = (
+            None if self._interference is None else self._interference(self._step, rb, power)
+        )
+        result = self._periods.step(rb, power, interference_w)
+        self._step += 1
+        live = list(self.agents)
+        index = {a: self.possible_agents.index(a) for a in live}
+        rewards = {a: float(result.reward[index[a]]) for a in live}
+        terminations = {a: bool(result.terminated[index[a]]) for a in live}
+        truncations = {a: bool(result.truncated[index[a]]) and not terminations[a] for a in live}
+        infos = {
+            a: {
+                "reward_terms": {
+                    "rate": float(result.rate_term[index[a]]),
+                    "det_loss_drop": float(result.det_loss_drop[index[a]]),
+                },
+                "det_loss": float(result.det_loss[index[a]]),
+                "handovers": int(self._handovers[index[a]]),
+            }
+            for a in live
+        }
+        observations = self._observations()
+        self.agents = [a for a in live if not (terminations[a] or truncations[a])]
+        return observations, rewards, terminations, truncations, infos
+
+    def close(self) -> None:
+        if self._city is not None:
+            self._city.close()
+            self._city = None
+        self.agents = []
+
+
+def parallel_env(net: str | Path, **kwargs: Any) -> CityParallelEnv:
+    """The city of RSUs on ``net`` as a PettingZoo ParallelEnv (`CityParallelEnv`)."""
+    return CityParallelEnv(net, **kwargs)
