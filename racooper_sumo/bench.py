@@ -4,7 +4,10 @@
   environments of M links and K RBs, counted as environment sub-steps per second;
 - Max Rate decisions per second (the exhaustive (K P)^M search), and the time of one decision
   against M and K (coordinate ascent beyond the exhaustive range);
-- SUMO periods per second on the given net with the configured traffic (libsumo, in process).
+- SUMO periods per second on the given net with the configured traffic (libsumo, in process);
+- a city's period (``bench --city``): the seconds of one evaluated period (association, every
+  RSU's LiDARs, one batched backbone forward, the channels, interference and T steps of Max
+  Rate at every RSU in one batch) against the number of RSUs on one SUMO run.
 """
 
 from __future__ import annotations
@@ -313,4 +316,48 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
             f"time: period steps {100 * train.period_share:.0f}%, episode starts "
             f"{100 * train.start_share:.0f}%, rest of env {100 * train.env_other_share:.0f}%, "
             f"acting + learning {100 * train.learner_share:.0f}%"
+        )
+
+
+CITY_RSU_COUNTS = (1, 4, 9)
+"""RSU counts of ``bench --city`` (the first crossings of ``--rsu-junction all``)."""
+
+
+def city_period_seconds(
+    config: SimConfig, net_path: Path, junction_ids: tuple[str, ...], periods: int = 2
+) -> float:
+    """Wall-clock seconds of one evaluated city period (Max Rate at every RSU), the mean over
+    ``periods`` periods after the first (which also pays for SUMO's start and warm-up)."""
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.rl.city_evaluate import run_city_episodes
+
+    detector = load_detector(None, config.perception, config.features)
+    ends: list[float] = []
+    run_city_episodes(
+        config,
+        net_path,
+        junction_ids,
+        ["max_rate"],
+        periods + 1,
+        detector,
+        on_episode=lambda _: ends.append(time.perf_counter()),
+        gap_s=config.timing.period_s,
+    )
+    return (ends[-1] - ends[0]) / periods
+
+
+def run_city_benchmarks(config: SimConfig, net_path: Path) -> None:
+    """Print the cost of a city period against the number of RSUs (`CITY_RSU_COUNTS`)."""
+    from racooper_sumo.scenario import rsu_junction_ids
+
+    sites = rsu_junction_ids(net_path, "all")
+    for count in CITY_RSU_COUNTS:
+        if count > len(sites):
+            print(f"city: {count} RSUs: skipped, {net_path.name} has {len(sites)} crossings")
+            continue
+        seconds = city_period_seconds(config, net_path, sites[:count])
+        print(
+            f"city: {count} RSUs on one SUMO run: {seconds:.2f} s/period "
+            f"({seconds / count:.2f} s per RSU; max_rate, {config.timing.steps_per_period} "
+            "steps, every RSU in one batch)"
         )

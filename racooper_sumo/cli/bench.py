@@ -21,6 +21,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     check_net(args.net, config.traffic.rsu_junction)
     if args.data is not None and not args.data.is_dir():
         raise ValueError(f"--data {args.data}: not a folder; pass a recording or leave it out")
+    if args.city:
+        from racooper_sumo.bench import run_city_benchmarks
+
+        run_city_benchmarks(config, args.net)
+        return 0
     run_benchmarks(config, args.net, seconds=args.seconds)
     if not args.channel_only:
         import torch
@@ -43,5 +48,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     bench.add_argument("--threads", type=positive_int, default=2, help="torch threads (2)")
     bench.add_argument(
         "--channel-only", action="store_true", help="skip the perception and env figures"
+    )
+    bench.add_argument(
+        "--city",
+        action="store_true",
+        help="only the cost of a period against the number of RSUs (1, 4, 9) on --net's "
+        "crossings, e.g. sumo_scenarios/grid/grid.net.xml",
     )
     bench.set_defaults(func=_cmd_bench)
