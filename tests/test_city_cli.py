@@ -65,3 +65,14 @@ def test_a_bad_rsu_list_is_refused_in_one_line(argv, message, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("racooper-sumo: error: ") and message in err[0]
     assert not out.exists()
+
+
+def test_a_bad_reuse_factor_is_refused_in_one_line(tmp_path, capsys):
+    config = tmp_path / "reuse.toml"
+    config.write_text("[channel]\nreuse_factor = 0\n")
+    out = tmp_path / "out"
+    argv = ["run", "--net", str(GRID_NET), "--rsu-junction", "all", "--config", str(config)]
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "channel.reuse_factor=0 must be a whole number >= 1" in err[0]
+    assert not out.exists()
