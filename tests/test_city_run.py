@@ -56,6 +56,8 @@ def test_interference_only_takes_away_what_max_rate_delivers(detector):
     off = run_city_episodes(
         _config(inter_cell_interference=False), GRID_NET, junctions, ["max_rate"], 1, detector
     )
+    again = run_city_episodes(_config(), GRID_NET, junctions, ["max_rate"], 1, detector)
+    pd.testing.assert_frame_equal(again.episodes, on.episodes, check_exact=True)  # same seed
     keys = ["rsu", "episode"]
     a, b = on.episodes.set_index(keys), off.episodes.set_index(keys)
     # Same traffic, CAVs and serving channels; Max Rate sees the same CSI either way, so it
