@@ -7,6 +7,9 @@ headings are counter-clockwise from +x (east) [rad], wrapped to (-pi, pi].
 Traffic (``write_routes``): every incoming edge of the RSU junction gets one SUMO flow per
 movement (left / straight / right, from the net geometry) with Poisson departures
 (``period="exp(rate)"``); the rates of an approach sum to ``density_veh_per_h / 3600`` [veh/s].
+A net of several crossings (a city grid) gets traffic on every road instead: every edge that
+enters the net at a crossing carries that demand, and vehicles turn at each crossing they reach
+by the same shares (`route_rates_per_s`).
 Vehicle types are drawn per vehicle from a ``vTypeDistribution`` (car, truck, bus). Every type's
 ``maxSpeed`` and ``desiredMaxSpeed`` are the speed cap and its speed factor is at most 1, so each
 vehicle cruises at ``speedFactor * cap <= cap``. SUMO's own RNG, seeded from the instance's
@@ -26,7 +29,7 @@ import libsumo
 import numpy as np
 
 from racooper_sumo.config import TrafficConfig
-from racooper_sumo.scenario import ScenarioError, ScenarioInfo, load_scenario
+from racooper_sumo.scenario import Movement, ScenarioError, ScenarioInfo, load_scenario
 
 
 class VehicleTypeSpec(NamedTuple):
@@ -131,18 +134,23 @@ def select_cavs(
     rsu_xy_m: tuple[float, float],
     num_cavs: int,
     range_m: float,
+    eligible: np.ndarray | None = None,
 ) -> CavSelection:
     """The ``num_cavs`` vehicles nearest the RSU (2-D distance) within ``range_m`` [m].
 
     Slots are sorted by distance, ties by id; when fewer vehicles are in range the remaining
-    slots are padded (index -1, mask False, id "").
+    slots are padded (index -1, mask False, id ""). ``eligible`` [N] bool: the vehicles that
+    may take a slot (a city's: those associated with this RSU); default all.
     """
     if isinstance(num_cavs, bool) or not isinstance(num_cavs, (int, np.integer)) or num_cavs < 0:
         raise ValueError(f"num_cavs={num_cavs!r} must be a whole number >= 0")
     if not range_m > 0:
         raise ValueError(f"range_m={range_m!r} must be > 0 [m]")
     distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
-    in_range = np.flatnonzero(distance_m <= range_m)
+    in_range = distance_m <= range_m
+    if eligible is not None:
+        in_range &= eligible
+    in_range = np.flatnonzero(in_range)
     order = np.lexsort((snapshot.ids[in_range], distance_m[in_range]))
     chosen = in_range[order][:num_cavs]
     indices = np.full(num_cavs, -1, dtype=np.int64)
@@ -210,10 +218,23 @@ class CavSlots:
             num_slots, traffic.cav_range_m, traffic.cav_penetration, seed, rule=traffic.cav_rule
         )
 
-    def update(self, snapshot: VehicleSnapshot, rsu_xy_m: tuple[float, float]) -> CavSelection:
-        """The slots for ``snapshot`` (call once per period, in time order)."""
+    def connected(self, snapshot: VehicleSnapshot) -> np.ndarray:
+        """[N] bool: the snapshot's connected vehicles (every vehicle under ``nearest``)."""
         if self.rule == "nearest":
-            return select_cavs(snapshot, rsu_xy_m, self.num_slots, self.range_m)
+            return np.ones(snapshot.num_vehicles, dtype=bool)
+        return connected_share_draw(snapshot.ids, self.seed) < self.penetration
+
+    def update(
+        self,
+        snapshot: VehicleSnapshot,
+        rsu_xy_m: tuple[float, float],
+        eligible: np.ndarray | None = None,
+    ) -> CavSelection:
+        """The slots for ``snapshot`` (call once per period, in time order). ``eligible`` [N]
+        bool: the vehicles that may hold a slot (a city's: those associated with this RSU; a
+        vehicle that hands over leaves its slot); default all."""
+        if self.rule == "nearest":
+            return select_cavs(snapshot, rsu_xy_m, self.num_slots, self.range_m, eligible)
         distance_m = np.hypot(snapshot.x_m - rsu_xy_m[0], snapshot.y_m - rsu_xy_m[1])
         in_range = distance_m <= self.range_m
         new = [v for v in snapshot.ids if v not in self._draw]
@@ -221,6 +242,8 @@ class CavSlots:
         self._draw = {v: self._draw[v] for v in snapshot.ids}  # forget vehicles that left
         draw = np.array([self._draw[v] for v in snapshot.ids])
         candidates = in_range & (draw < self.penetration)
+        if eligible is not None:
+            candidates &= eligible
         position = {v: i for i, v in enumerate(snapshot.ids)}
         slots = [v if v in position and candidates[position[v]] else "" for v in self.slot_ids]
         holding = np.isin(snapshot.ids, [v for v in slots if v])
@@ -242,33 +265,94 @@ def movement_rates_per_s(
     rest); several exits of one kind share it equally; a kind the approach lacks hands its share
     to the kinds it has, in proportion.
     """
-    share = {
-        "left": traffic.turn_left_share,
-        "right": traffic.turn_right_share,
-        "straight": 1.0 - traffic.turn_left_share - traffic.turn_right_share,
-    }
     approach_rate_per_s = traffic.density_veh_per_h / 3600.0
     rates: dict[tuple[str, str], float] = {}
     for from_edge in scenario.incoming_edges:
         exits = [m for m in scenario.movements if m.from_edge == from_edge]
         if not exits:
             continue
-        counts = {kind: sum(m.turn == kind for m in exits) for kind in MOVEMENT_KINDS}
-        present_share = sum(share[kind] for kind in MOVEMENT_KINDS if counts[kind])
-        if present_share <= 0:
-            raise ScenarioError(
-                f"SUMO net {scenario.net_path}: approach {from_edge} has only "
-                f"{', '.join(k for k in MOVEMENT_KINDS if counts[k])} exits, whose traffic "
-                "shares are all 0; raise traffic.turn_left_share / turn_right_share"
-            )
-        for m in exits:
-            rate = approach_rate_per_s * share[m.turn] / present_share / counts[m.turn]
+        for m, share, present_share, count in _turn_fractions(traffic, scenario, from_edge, exits):
+            rate = approach_rate_per_s * share / present_share / count
             if rate > 0:
                 rates[(m.from_edge, m.to_edge)] = rate
     if not rates:
         raise ScenarioError(
             f"SUMO net {scenario.net_path}: junction {scenario.junction_id} has no way through "
             "it (no connections from an incoming to an outgoing edge); check the net's connections"
+        )
+    return rates
+
+
+def _turn_fractions(
+    traffic: TrafficConfig, scenario: ScenarioInfo, from_edge: str, exits: list[Movement]
+) -> list[tuple[Movement, float, float]]:
+    """(movement, share, present share x count) per exit of ``from_edge``: the movement takes
+    ``share / (present share x count)`` of the approach (`movement_rates_per_s`'s rule)."""
+    share = {
+        "left": traffic.turn_left_share,
+        "right": traffic.turn_right_share,
+        "straight": 1.0 - traffic.turn_left_share - traffic.turn_right_share,
+    }
+    counts = {kind: sum(m.turn == kind for m in exits) for kind in MOVEMENT_KINDS}
+    present_share = sum(share[kind] for kind in MOVEMENT_KINDS if counts[kind])
+    if present_share <= 0:
+        raise ScenarioError(
+            f"SUMO net {scenario.net_path}: approach {from_edge} has only "
+            f"{', '.join(k for k in MOVEMENT_KINDS if counts[k])} exits, whose traffic "
+            "shares are all 0; raise traffic.turn_left_share / turn_right_share"
+        )
+    return [(m, share[m.turn], present_share, counts[m.turn]) for m in exits]
+
+
+def route_rates_per_s(
+    traffic: TrafficConfig, scenario: ScenarioInfo
+) -> dict[tuple[str, ...], float]:
+    """Poisson departure rate [veh/s] of each route (a tuple of edge ids) of the demand.
+
+    A net with at most one crossing (`scenario.CROSSING_MIN_INCOMING`): the movements of the
+    RSU junction, ``(from_edge, to_edge)`` at `movement_rates_per_s`'s rates. A net of several
+    crossings: every entry edge (from a junction that is no crossing into a crossing) carries
+    ``density_veh_per_h / 3600``; at each crossing a vehicle takes a movement by the turn shares
+    (`movement_rates_per_s`'s rule), among the exits that do not lead back into a crossing it
+    has passed (no loops), and the route ends on the first edge into a junction that is no
+    crossing. A route's rate is the entry rate times the product of its turns' fractions.
+    """
+    crossings = scenario.crossing_movements
+    if len(crossings) < 2:
+        return {key: rate for key, rate in movement_rates_per_s(traffic, scenario).items()}
+    approach_rate_per_s = traffic.density_veh_per_h / 3600.0
+    to_node = scenario.edge_to_node
+    entries = sorted(
+        e
+        for e, node in to_node.items()
+        if node in crossings and scenario.edge_from_node[e] not in crossings
+    )
+    rates: dict[tuple[str, ...], float] = {}
+
+    def walk(route: tuple[str, ...], passed: frozenset[str], rate_per_s: float) -> None:
+        junction = to_node[route[-1]]
+        exits = [
+            m
+            for m in crossings[junction]
+            if m.from_edge == route[-1] and to_node[m.to_edge] not in passed
+        ]
+        if not exits:
+            return  # every way on loops back: such vehicles are not generated
+        for m, share, present_share, count in _turn_fractions(traffic, scenario, route[-1], exits):
+            turned_per_s = rate_per_s * share / present_share / count
+            if not turned_per_s > 0:
+                continue
+            if to_node[m.to_edge] in crossings:
+                walk((*route, m.to_edge), passed | {junction}, turned_per_s)
+            else:
+                rates[(*route, m.to_edge)] = turned_per_s
+
+    for entry in entries:
+        walk((entry,), frozenset(), approach_rate_per_s)
+    if not rates:
+        raise ScenarioError(
+            f"SUMO net {scenario.net_path}: no route leads from an entry edge through the "
+            "crossings to an exit; check the net's connections"
         )
     return rates
 
@@ -289,7 +373,7 @@ def write_routes(
 ) -> Path:
     """Write the SUMO route file (``.rou.xml``) of the traffic demand; returns its path.
 
-    One ``<flow>`` per movement of ``movement_rates_per_s`` from t = 0 to ``duration_s``, with
+    One ``<flow>`` per route of ``route_rates_per_s`` from t = 0 to ``duration_s``, with
     ``period="exp(rate)"`` (exponential gaps: a Poisson process), type drawn from the
     ``mixed`` vTypeDistribution, ``departLane="best"`` (the lane that leads to the exit) and
     ``departSpeed="max"`` (as fast as safe).
@@ -316,9 +400,9 @@ def write_routes(
             speedFactor=SPEED_FACTOR,
             probability=f"{vtype_share:.6f}",
         )
-    for (from_edge, to_edge), rate_per_s in movement_rates_per_s(traffic, scenario).items():
-        route_id = f"{from_edge}_{to_edge}"
-        ET.SubElement(root, "route", id=route_id, edges=f"{from_edge} {to_edge}")
+    for edges, rate_per_s in route_rates_per_s(traffic, scenario).items():
+        route_id = "_".join(edges)
+        ET.SubElement(root, "route", id=route_id, edges=" ".join(edges))
         ET.SubElement(
             root,
             "flow",
