@@ -15,13 +15,15 @@ def bundled_net() -> Path:
 
 @pytest.fixture(scope="session")
 def quick_config():
-    """Default configuration with a 120 s warm-up (connected vehicles in range in most runs)
-    and a dense confidence map."""
+    """Default configuration on the +-32 m grid (`grid32`), with a 120 s warm-up (connected
+    vehicles in range in most runs) and a dense confidence map."""
     import dataclasses
+
+    from grid32 import config_32m
 
     from racooper_sumo.config import SimConfig
 
-    config = SimConfig(seed=5)
+    config = config_32m(SimConfig(seed=5))
     # A dense confidence map: the untrained detector of the plumbing tests is confident nowhere
     # (p = 0.01 everywhere), so a sparse map would leave the CAVs nothing to send.
     return dataclasses.replace(

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from grid32 import config_32m
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.mobility import CavSlots, SumoMobility
@@ -36,7 +37,7 @@ NET = Path(__file__).resolve().parents[1] / "sumo_scenarios/intersection/interse
 SCENES, SCENE_FRAMES = 2, 3
 # 120 s of warm-up: connected vehicles are in the CAVs' range in most runs.
 CONFIG = dataclasses.replace(
-    SimConfig(seed=3), traffic=dataclasses.replace(SimConfig().traffic, warmup_s=120.0)
+    config_32m(SimConfig(seed=3)), traffic=dataclasses.replace(SimConfig().traffic, warmup_s=120.0)
 )
 POINT_TOL_M = 1e-5  # float32 rounding of coordinates up to ~100 m
 HALF_EXTENT_M = CONFIG.perception.grid_half_extent_m
@@ -428,8 +429,14 @@ def test_absent_agents_round_trip_as_empty_voxels(recording, tmp_path):
     scans = list(live[1].scans)
     scans[2] = AgentScan(2, "", empty_points(), (np.nan,) * 4, False)
     frames = [live[0], live[1]._replace(scans=tuple(scans))]
-    compact = V2XSimDataset(write_recording(tmp_path / "compact", [("s", frames)]))
-    full = V2XSimDataset(write_recording(tmp_path / "full", [("s", frames)], points=True))
+    compact = V2XSimDataset(
+        write_recording(tmp_path / "compact", [("s", frames)], perception=PERCEPTION),
+        PERCEPTION.grid_half_extent_m,
+    )
+    full = V2XSimDataset(
+        write_recording(tmp_path / "full", [("s", frames)], perception=PERCEPTION, points=True),
+        PERCEPTION.grid_half_extent_m,
+    )
     np.testing.assert_array_equal(compact[1].present, [True, True, False, True, True])
     voxels = compact[1].voxels(PERCEPTION)
     assert not voxels[2].any() and voxels[[0, 1, 3, 4]].reshape(4, -1).any(axis=1).all()

@@ -5,8 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
+from grid32 import config_32m
 
-from racooper_sumo.config import FeatureConfig, PerceptionConfig
 from racooper_sumo.perception.bev import voxelize
 from racooper_sumo.perception.datasets import V2XSimDataset
 from racooper_sumo.perception.detector import (
@@ -24,8 +24,8 @@ from racooper_sumo.perception.metrics import average_precision
 from racooper_sumo.perception.model import BevDetector, HeadOutput
 from racooper_sumo.perception.postprocess import detect
 
-PERCEPTION = PerceptionConfig()
-FEATURES = FeatureConfig()
+PERCEPTION = config_32m().perception
+FEATURES = config_32m().features
 
 
 def test_voxelize_marks_the_right_voxel_and_drops_outside_points():

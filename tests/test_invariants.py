@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from link_by_hand import efficiency_by_hand
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.model import ANCHOR_YAWS_RAD, REG_DIM, BevDetector, HeadOutput
@@ -58,13 +59,13 @@ def test_observation_layout_by_hand_from_its_context():
 
 
 def _rates_by_hand(gain_lin, rbs, powers_w, noise_w, rb_hz):
-    """Eq. (11)-(12) link by link; gain_lin [M, K]."""
+    """Eq. (11)-(12) link by link under the default link abstraction; gain_lin [M, K]."""
     rates = np.zeros(len(rbs))
     for m, (k, p) in enumerate(zip(rbs, powers_w, strict=True)):
         interference = sum(
             powers_w[j] * gain_lin[j, k] for j in range(len(rbs)) if j != m and rbs[j] == k
         )
-        rates[m] = rb_hz * np.log2(1 + p * gain_lin[m, k] / (interference + noise_w))
+        rates[m] = rb_hz * efficiency_by_hand(p * gain_lin[m, k] / (interference + noise_w))
     return rates
 
 
@@ -180,7 +181,9 @@ def test_table_one_and_two_defaults_are_pinned():
     assert (timing.period_ms, timing.step_ms, timing.substep_ms) == (200, 5, 1)
     assert (config.reward.lambda_rate, config.reward.lambda_det) == (0.025, 20.0)
     perception = config.perception
-    assert perception.grid_half_extent_m == 32.0 and perception.fusion == "max"
+    # The regime map's choice (docs/results.md): +-64 m in 2 m cells, NR's CQI table.
+    assert perception.grid_half_extent_m == 64.0 and perception.fusion == "max"
+    assert channel.rate_model == "nr_cqi" and channel.cqi_table == "256qam"
     assert (perception.focal_alpha, perception.focal_gamma) == (0.25, 2.0)
     assert (perception.lidar_beams, perception.lidar_range_m) == (32, 70.0)
-    assert (config.features.grid_cells_x, config.features.grid_cells_y) == (32, 32)
+    assert (config.features.grid_cells_x, config.features.grid_cells_y) == (64, 64)

@@ -132,13 +132,14 @@ def test_config_default_is_realisable_and_shannon_is_one_line_away():
 @pytest.mark.parametrize("rate_model, peak", [("nr_cqi", 7.4063), ("shannon", np.inf)])
 def test_the_period_and_its_allocators_use_the_configured_link(rate_model, peak):
     import torch
+    from grid32 import config_32m
     from test_regime import _tiny_periods  # a two-box period on random features
 
     from racooper_sumo.perception.model import BevDetector
     from racooper_sumo.rl.allocators import MaxRateAllocator
 
     torch.manual_seed(0)
-    config = SimConfig()
+    config = config_32m()
     detector = BevDetector(config.perception, config.features).eval()
     overrides = {"channel": {"rate_model": rate_model}}
     periods, _ = _tiny_periods(detector, num_envs=1, overrides=overrides)

@@ -8,9 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
+from grid32 import config_32m
 from test_mobility import make_snapshot  # the snapshot builder of the mobility tests
 
-from racooper_sumo.config import ConfigError, SimConfig, TrafficConfig, with_overrides
+from racooper_sumo.config import ConfigError, TrafficConfig, with_overrides
 from racooper_sumo.mobility import CavSlots, connected_share_draw
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss
@@ -35,12 +36,12 @@ ATOL = 1e-5
 @pytest.fixture(scope="module")
 def detector():
     torch.manual_seed(0)
-    config = SimConfig()
+    config = config_32m()
     return BevDetector(config.perception, config.features).eval()
 
 
 def test_bits_charged_for_a_cell_are_the_bits_of_the_block_fused_for_it(detector):
-    config = SimConfig()
+    config = config_32m()
     features = config.features
     voxels = torch.rand(1, config.perception.voxels_z, 128, 128) > 0.9
     with torch.no_grad():
@@ -61,7 +62,7 @@ def test_bits_charged_for_a_cell_are_the_bits_of_the_block_fused_for_it(detector
 
 
 def test_fusion_reads_every_value_of_a_received_cell(detector):
-    config = SimConfig()
+    config = config_32m()
     c = config.features.values_per_cell
     rsu = torch.zeros(1, c, 32, 32)
     cav = torch.zeros(1, 1, c, 32, 32)
@@ -76,7 +77,7 @@ def test_fusion_reads_every_value_of_a_received_cell(detector):
 
 def test_reduce_cells_equals_the_map_reduction(detector):
     gen = torch.Generator().manual_seed(1)
-    features = torch.rand(2, SimConfig().features.values_per_cell, 32, 32, generator=gen)
+    features = torch.rand(2, config_32m().features.values_per_cell, 32, 32, generator=gen)
     with torch.no_grad():
         full = detector.reduce(features)
         cells = detector.reduce_cells(features.permute(0, 2, 3, 1).reshape(-1, features.shape[1]))
@@ -124,7 +125,7 @@ def test_quantise_16_and_8_bits_within_half_a_level():
     with pytest.raises(ValueError, match="bits_per_value"):
         quantise(x, 12)
     with pytest.raises(ConfigError, match="features.bits_per_value"):
-        with_overrides(SimConfig(), {"features": {"bits_per_value": 12}})
+        with_overrides(config_32m(), {"features": {"bits_per_value": 12}})
 
 
 # --- sparse confidence and what is sent ---------------------------------------------------------
@@ -197,9 +198,9 @@ def test_cav_slots_pad_when_nobody_is_connected_and_refuse_bad_values():
     with pytest.raises(ConfigError, match="traffic.cav_rule"):
         TrafficConfig(cav_rule="closest")
     with pytest.raises(ConfigError, match="perception.head_channels"):
-        with_overrides(SimConfig(), {"perception": {"head_channels": 0}})
+        with_overrides(config_32m(), {"perception": {"head_channels": 0}})
     with pytest.raises(ConfigError, match="perception.sparse_confidence_threshold"):
-        with_overrides(SimConfig(), {"perception": {"sparse_confidence_threshold": 1.0}})
+        with_overrides(config_32m(), {"perception": {"sparse_confidence_threshold": 1.0}})
 
 
 def test_warmup_lengthens_below_the_reference_speed():
@@ -212,7 +213,7 @@ def test_warmup_lengthens_below_the_reference_speed():
 
 
 def _tiny_periods(detector, num_envs: int, seed: int = 0, overrides: dict | None = None):
-    config = SimConfig()
+    config = config_32m()
     # Expensive cells (a few per step) so that choices matter within the test.
     config = with_overrides(config, {"features": {"bits_per_value": 32}, **(overrides or {})})
     rng = np.random.default_rng(seed)
@@ -351,7 +352,7 @@ def test_oracle_takes_the_lowest_loss_and_breaks_ties_by_rate():
 
 def test_configured_cell_size_must_fit_the_encoder():
     with pytest.raises(ValueError, match="positions_per_cell"):
-        config = SimConfig()
+        config = config_32m()
         BevDetector(config.perception, dataclasses.replace(config.features, positions_per_cell=8))
 
 

@@ -5,16 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from grid32 import config_32m
+from link_by_hand import efficiency_by_hand
 from test_regime import _tiny_periods  # a two-box period on random features
 
-from racooper_sumo.config import ConfigError, RewardConfig, SimConfig
+from racooper_sumo.config import ConfigError, RewardConfig
 from racooper_sumo.perception.model import BevDetector
 
 
 @pytest.fixture(scope="module")
 def detector():
     torch.manual_seed(0)
-    config = SimConfig()
+    config = config_32m()
     return BevDetector(config.perception, config.features).eval()
 
 
@@ -58,18 +60,6 @@ def test_value_rate_weights_each_link_by_what_it_has_left(detector):
     assert np.all(initial > 0)
 
 
-def _efficiency_by_hand(sinr: float, rate_model: str) -> float:
-    if rate_model == "shannon":
-        return float(np.log2(1 + sinr))
-    # TS 38.214 Table 5.2.2.1-3 at the 10% BLER thresholds of `phy.link`.
-    thresholds_db = [-5.46, -0.46, 4.54, 9.05, 11.54, 14.04, 15.54, 18.04, 20.04, 22.43,
-                     24.93, 25.43, 27.43, 30.43, 33.43]  # fmt: skip
-    efficiency = [0.0, 0.1523, 0.3770, 0.8770, 1.4766, 1.9141, 2.4063, 2.7305, 3.3223,
-                  3.9023, 4.5234, 5.1152, 5.5547, 6.2266, 6.9141, 7.4063]  # fmt: skip
-    sinr_db = 10 * np.log10(sinr) if sinr > 0 else -np.inf
-    return efficiency[sum(sinr_db >= t for t in thresholds_db)]
-
-
 @pytest.mark.parametrize("rate_model", ["nr_cqi", "shannon"])
 def test_normalised_reward_against_the_best_single_link_rates(detector, rate_model):
     result, _, _, loss0, gains, periods = _step(detector, "normalised", rate_model)
@@ -81,7 +71,7 @@ def test_normalised_reward_against_the_best_single_link_rates(detector, rate_mod
             for k in range(gains.shape[3]):
                 best[e] += max(
                     width
-                    * _efficiency_by_hand(p_max * gains[e, ts, m, k] / periods.noise_w, rate_model)
+                    * efficiency_by_hand(p_max * gains[e, ts, m, k] / periods.noise_w, rate_model)
                     for m in range(4)
                 )
     best /= gains.shape[1]

@@ -5,6 +5,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from grid32 import config_32m
 from test_synthetic import OFF_GROUND_M, hand_snapshot, inside_boxes, no_cavs
 
 from racooper_sumo import config as config_module
@@ -95,7 +96,7 @@ def test_the_wide_grid_holds_what_the_narrow_one_drops(bundled_net):
             ("far", 50.0, 0.0, 0.0, 5.0, 2.0, 1.6, "car"),
         ]
     )
-    narrow = SimConfig().perception
+    narrow = config_32m().perception
     wide = with_overrides(SimConfig(), WIDE).perception
     frame = perceive(snapshot, no_cavs(4), scenario, narrow, np.random.default_rng(0))
     assert sorted(gt_boxes_rsu_bev(frame, narrow.grid_half_extent_m)[:, 0]) == [20.0]
@@ -106,7 +107,13 @@ def test_the_detector_runs_on_a_wider_grid_of_the_same_cells_only():
     wide = with_overrides(SimConfig(), WIDE)
     model = load_detector(None, wide.perception, wide.features)
     assert model.perception.grid_half_extent_m == 64.0
-    coarse = with_overrides(SimConfig(), {"perception": {"grid_half_extent_m": 64.0}})
+    coarse = with_overrides(
+        SimConfig(),
+        {
+            "perception": {"grid_half_extent_m": 64.0},
+            "features": {"grid_cells_x": 32, "grid_cells_y": 32},
+        },
+    )
     with pytest.raises(ValueError, match=r"trained on 2 m cells .* configured 4 m cells"):
         load_detector(None, coarse.perception, coarse.features)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from racooper_sumo.cli import main
+from racooper_sumo.cli import BUNDLED_NET, main
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.datasets import V2XSimDataset
 from racooper_sumo.rl.env import BatchedRACooperEnv
@@ -19,8 +19,9 @@ from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
 M, K = SimConfig().channel.num_links, SimConfig().channel.num_rbs
 P = len(SimConfig().channel.power_levels_dbm)
 D = 3 * M + M * K + 1
-QUICK_TOML = (
+QUICK_TOML = (  # quick_config's: the +-32 m grid, a short warm-up, a dense confidence map
     "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
+    "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
 )
 
 
@@ -123,10 +124,27 @@ def test_policy_inspect_on_every_frame_of_two_scenes(
     assert "5 states it visited greedily on split all (8 frames)" in printed.out
 
 
-def test_experiment_on_every_frame_of_one_scene(one_scene_recording, tmp_path, capsys):
+@pytest.fixture(scope="module")
+def one_scene_default_grid(tmp_path_factory, quick_config):
+    """One scene of 4 frames on the default grid: ``experiment`` sweeps run the defaults."""
+    from racooper_sumo.config import with_overrides
+    from racooper_sumo.perception.datasets import record
+
+    grid = {key: vars(getattr(SimConfig(), key)) for key in ("perception", "features")}
+    config = with_overrides(
+        quick_config,
+        {"perception": {"grid_half_extent_m": grid["perception"]["grid_half_extent_m"]},
+         "features": {"grid_cells_x": grid["features"]["grid_cells_x"],
+                      "grid_cells_y": grid["features"]["grid_cells_y"]}},
+    )  # fmt: skip
+    out = tmp_path_factory.mktemp("one_scene_default") / "rec"
+    return record(config, BUNDLED_NET, 4, out)
+
+
+def test_experiment_on_every_frame_of_one_scene(one_scene_default_grid, tmp_path, capsys):
     out = tmp_path / "out"
     code = main(
-        ["experiment", "ap", "--data", str(one_scene_recording), "--split", "all", "--quick",
+        ["experiment", "ap", "--data", str(one_scene_default_grid), "--split", "all", "--quick",
          "--episodes", "2", "--methods", "random,rsu_alone", "--workers", "1",
          "--out", str(out)]
     )  # fmt: skip
@@ -167,7 +185,7 @@ def test_cursors_wrap_over_few_frames(quick_config, two_scene_recording, untrain
         detector_path=untrained_detector_path,
         indices=indices,
     )
-    dataset = V2XSimDataset(two_scene_recording)
+    dataset = V2XSimDataset(two_scene_recording, quick_config.perception.grid_half_extent_m)
     for env_id, start in enumerate((0, 1)):
         cursor = env.sources[env_id]
         for n in range(7):

@@ -168,7 +168,8 @@ class V2XSimDataset:
     the RSU, which every sample must have); ``num_agents`` is 1 + the highest k of the sensor
     table, so every frame has the same M + 1 slots, absent agents masked. Only key-frame
     sample_data are read. Ground truth is the annotations of ``vehicle.*`` categories, kept when
-    their centre is inside ``grid_half_extent_m`` of the RSU frame. A sensor rotated out of the
+    their centre is inside ``grid_half_extent_m`` of the RSU frame (default: the configuration's
+    default grid; pass ``config.perception.grid_half_extent_m``). A sensor rotated out of the
     horizontal (roll, pitch) has its points levelled on reading, so each scan's pose is
     (x, y, z, yaw) as for a synthetic frame.
 
@@ -177,7 +178,11 @@ class V2XSimDataset:
     an older recording) a frame's clouds are read with it, and voxelised by `LoadedFrame.voxels`.
     """
 
-    def __init__(self, root: str | Path, grid_half_extent_m: float = 32.0) -> None:
+    def __init__(
+        self,
+        root: str | Path,
+        grid_half_extent_m: float = PerceptionConfig.grid_half_extent_m,
+    ) -> None:
         self.root = Path(root)
         if not self.root.is_dir():
             raise DatasetError(f"dataset root {self.root}: not a folder")
