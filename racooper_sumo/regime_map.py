@@ -210,20 +210,13 @@ def _scene_seed(
 
 
 def _replay(collected, channel):
-    from racooper_sumo.rl.evaluate import PeriodScene
+    from racooper_sumo.rl.evaluate import PeriodScene, scene_columns
 
     for episode, scene in enumerate(collected):
         channel.begin_period(
             scene.ids, scene.x_m, scene.y_m, scene.speed_mps, scene.rsu_xy_m, scene.mask
         )
-        columns = {
-            "episode": episode,
-            "sim_time_s": scene.snapshot.time_s,
-            "num_vehicles": scene.snapshot.num_vehicles,
-            "num_cavs": int(scene.mask.sum()),
-            "num_gt": len(scene.gt_boxes),
-        }
-        yield PeriodScene(scene.mask, scene.encoded, scene.gt_boxes, columns)
+        yield PeriodScene(scene.mask, scene.encoded, scene.gt_boxes, scene_columns(episode, scene))
 
 
 def _label(summary: pd.DataFrame, scene: str, seed: int, condition: Condition | None):

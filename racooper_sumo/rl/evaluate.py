@@ -136,6 +136,17 @@ def _bound_rows(
     return out
 
 
+def scene_columns(episode: int, scene: LiveScene) -> dict:
+    """episodes.csv's columns describing a live period's scene."""
+    return {
+        "episode": episode,
+        "sim_time_s": scene.snapshot.time_s,
+        "num_vehicles": scene.snapshot.num_vehicles,
+        "num_cavs": int(scene.mask.sum()),
+        "num_gt": len(scene.gt_boxes),
+    }
+
+
 def run_episodes(
     config: SimConfig,
     net_path: str | Path,
@@ -171,13 +182,7 @@ def run_episodes(
         for episode in range(episodes):
             scene = scenes.next(gap_s if episode else 0.0)
             scenes.begin_period(channel, scene)
-            columns = {
-                "episode": episode,
-                "sim_time_s": scene.snapshot.time_s,
-                "num_vehicles": scene.snapshot.num_vehicles,
-                "num_cavs": int(scene.mask.sum()),
-                "num_gt": len(scene.gt_boxes),
-            }
+            columns = scene_columns(episode, scene)
             if on_scene is not None:
                 on_scene(episode, scene)
             yield PeriodScene(scene.mask, scene.encoded, scene.gt_boxes, columns)
