@@ -17,3 +17,11 @@ def config_32m(base: SimConfig | None = None, overrides: dict | None = None) -> 
     """``base`` (default: the defaults) on the +-32 m grid, then ``overrides``."""
     config = with_overrides(base if base is not None else SimConfig(), GRID_32M)
     return with_overrides(config, overrides or {})
+
+
+QUICK_TOML = (
+    "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
+    "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
+)
+"""The `quick_config` fixture (conftest.py) as a --config file: what commands reading the
+recordings that fixture makes need."""

@@ -233,14 +233,14 @@ def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
     import dataclasses
 
     import torch
+    from grid32 import config_32m
 
-    from racooper_sumo.config import PerceptionConfig
     from racooper_sumo.perception.detector import encode_batch
     from racooper_sumo.recorded import slot_sample
     from racooper_sumo.rl.env import _SparseEncoding
 
     # The shipped detector and the default sparse map: some cells sendable, most not.
-    config = dataclasses.replace(quick_config, perception=PerceptionConfig())
+    config = dataclasses.replace(quick_config, perception=config_32m().perception)
     envs = [BatchedRACooperEnv(1, config, source=tiny_recording) for _ in range(2)]
     envs[0].reset(seed=0)  # caches the first frame
     frames = envs[0]._recorded

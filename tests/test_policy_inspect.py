@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from grid32 import QUICK_TOML
 
 from racooper_sumo.cli import main
 from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
@@ -19,9 +20,6 @@ M, K, P = 4, 2, 3
 D = 3 * M + M * K + 1
 LEVELS_DBM = (23.0, 10.5, -100.0)
 """Table I: the lowest level, index 2, is off."""
-QUICK_TOML = (
-    "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
-)
 
 
 def states_with(alpha: np.ndarray, value: np.ndarray, mask: np.ndarray) -> np.ndarray:

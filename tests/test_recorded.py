@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from grid32 import QUICK_TOML
 from scipy.special import j0
 
 from racooper_sumo.config import SimConfig
@@ -282,12 +283,14 @@ def test_run_data_end_to_end_on_the_fixture(tmp_path, untrained_detector_path):
 
 def test_run_data_end_to_end_on_a_tiny_recording(tmp_path, tiny_recording, untrained_detector_path):
     out = tmp_path / "out"
+    quick = tmp_path / "quick.toml"
+    quick.write_text(QUICK_TOML)
     result = _cli(
         "run", "--data", str(tiny_recording), "--methods", METHODS,
-        "--weights", str(untrained_detector_path), "--out", str(out),
+        "--weights", str(untrained_detector_path), "--out", str(out), "--config", str(quick),
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    dataset = V2XSimDataset(tiny_recording)
+    dataset = V2XSimDataset(tiny_recording, 32.0)
     split = split_by_scene(dataset)
     frames = _table_frames(tiny_recording)
     episodes = pd.read_csv(out / "episodes.csv")

@@ -11,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 import torch
+from grid32 import QUICK_TOML
 
 from racooper_sumo.cli import main
 from racooper_sumo.config import ConfigError
@@ -26,10 +27,6 @@ VALUE_ATOL = 1e-4
 """Critic values of a state and of its permutation differ by float rounding only."""
 M, K, P = 4, 2, 3
 """The default channel: links, RBs, power levels."""
-QUICK_TOML = (
-    "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
-)
-"""The `quick_config` fixture as a --config file."""
 
 
 @pytest.fixture(autouse=True)

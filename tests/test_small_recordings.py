@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from grid32 import QUICK_TOML
 
 from racooper_sumo.cli import BUNDLED_NET, main
 from racooper_sumo.config import SimConfig
@@ -19,10 +20,6 @@ from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
 M, K = SimConfig().channel.num_links, SimConfig().channel.num_rbs
 P = len(SimConfig().channel.power_levels_dbm)
 D = 3 * M + M * K + 1
-QUICK_TOML = (  # quick_config's: the +-32 m grid, a short warm-up, a dense confidence map
-    "seed = 5\n[traffic]\nwarmup_s = 120.0\n[perception]\nsparse_confidence_threshold = 0.0\n"
-    "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
-)
 
 
 @pytest.fixture
