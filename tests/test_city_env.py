@@ -14,11 +14,10 @@ from racooper_sumo.config import load_config, with_overrides
 GRID_NET = Path(__file__).resolve().parents[1] / "sumo_scenarios" / "grid" / "grid.net.xml"
 
 
-def _config():
+def _config(overrides: dict | None = None):
     # Short warm-up and 50 ms periods (10 decision steps) keep the episodes cheap.
-    return with_overrides(
-        load_config(None), {"traffic": {"warmup_s": 60.0}, "timing": {"period_ms": 50}}
-    )
+    base = {"traffic": {"warmup_s": 60.0}, "timing": {"period_ms": 50}}
+    return with_overrides(with_overrides(load_config(None), base), overrides or {})
 
 
 @pytest.fixture
@@ -26,6 +25,21 @@ def env():
     from racooper_sumo.city import parallel_env
 
     city = parallel_env(net=GRID_NET, config=_config(), rsu_junction="N,NE")
+    yield city
+    city.close()
+
+
+@pytest.fixture
+def shannon_env():
+    """Eq. 12's uncapped rate: any interference lowers it (under nr_cqi a link at CQI 15 keeps
+    the table's peak through a little interference)."""
+    from racooper_sumo.city import parallel_env
+
+    # A dense confidence map: every CAV has cells to send (and so transmits) in every step,
+    # whatever the detector finds in this traffic.
+    dense = {"perception": {"sparse_confidence_threshold": 0.0}}
+    config = _config({**dense, "channel": {"rate_model": "shannon"}})
+    city = parallel_env(net=GRID_NET, config=config, rsu_junction="N,NE")
     yield city
     city.close()
 
@@ -38,7 +52,9 @@ def test_parallel_api(env):
     parallel_api_test(env, num_cycles=12)
 
 
-def test_same_seed_same_steps_and_the_other_rsu_interferes(env):
+def test_same_seed_same_steps_and_the_other_rsu_interferes(shannon_env):
+    env = shannon_env
+
     def episode(silence_ne: bool):
         obs, _ = env.reset(seed=3)  # N and NE each hold a CAV in this traffic
         rates = []
