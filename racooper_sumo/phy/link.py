@@ -57,44 +57,19 @@ class CqiTable(NamedTuple):
     sinr_threshold_db: tuple[float, ...]
 
 
+# fmt: off
 #: TS 38.214 Table 5.2.2.1-3 (256QAM); thresholds: MathWorks 5G Toolbox, uplink, 0.1 BLER.
 CQI_TABLE_256QAM = CqiTable(
     modulation_order=(2, 2, 2, 4, 4, 4, 6, 6, 6, 6, 6, 8, 8, 8, 8),
     code_rate_x1024=(78, 193, 449, 378, 490, 616, 466, 567, 666, 772, 873, 711, 797, 885, 948),
     efficiency_bps_hz=(
-        0.1523,
-        0.3770,
-        0.8770,
-        1.4766,
-        1.9141,
-        2.4063,
-        2.7305,
-        3.3223,
-        3.9023,
-        4.5234,
-        5.1152,
-        5.5547,
-        6.2266,
-        6.9141,
-        7.4063,
-    ),  # fmt: skip
+        0.1523, 0.3770, 0.8770, 1.4766, 1.9141, 2.4063, 2.7305, 3.3223,
+        3.9023, 4.5234, 5.1152, 5.5547, 6.2266, 6.9141, 7.4063,
+    ),
     sinr_threshold_db=(
-        -5.46,
-        -0.46,
-        4.54,
-        9.05,
-        11.54,
-        14.04,
-        15.54,
-        18.04,
-        20.04,
-        22.43,
-        24.93,
-        25.43,
-        27.43,
-        30.43,
-        33.43,
-    ),  # fmt: skip
+        -5.46, -0.46, 4.54, 9.05, 11.54, 14.04, 15.54, 18.04,
+        20.04, 22.43, 24.93, 25.43, 27.43, 30.43, 33.43,
+    ),
 )
 
 #: TS 38.214 Table 5.2.2.1-2 (64QAM); thresholds: Kawser et al. 2012, SISO AWGN, 10% BLER.
@@ -102,42 +77,25 @@ CQI_TABLE_64QAM = CqiTable(
     modulation_order=(2, 2, 2, 2, 2, 2, 4, 4, 4, 6, 6, 6, 6, 6, 6),
     code_rate_x1024=(78, 120, 193, 308, 449, 602, 378, 490, 616, 466, 567, 666, 772, 873, 948),
     efficiency_bps_hz=(
-        0.1523,
-        0.2344,
-        0.3770,
-        0.6016,
-        0.8770,
-        1.1758,
-        1.4766,
-        1.9141,
-        2.4063,
-        2.7305,
-        3.3223,
-        3.9023,
-        4.5234,
-        5.1152,
-        5.5547,
-    ),  # fmt: skip
+        0.1523, 0.2344, 0.3770, 0.6016, 0.8770, 1.1758, 1.4766, 1.9141,
+        2.4063, 2.7305, 3.3223, 3.9023, 4.5234, 5.1152, 5.5547,
+    ),
     sinr_threshold_db=(
-        -6.7,
-        -4.7,
-        -2.3,
-        0.2,
-        2.4,
-        4.3,
-        5.9,
-        8.1,
-        10.3,
-        11.7,
-        14.1,
-        16.3,
-        18.7,
-        21.0,
-        22.7,
-    ),  # fmt: skip
+        -6.7, -4.7, -2.3, 0.2, 2.4, 4.3, 5.9, 8.1, 10.3, 11.7, 14.1, 16.3, 18.7, 21.0, 22.7,
+    ),
 )
+# fmt: on
 
 _CQI_TABLES = {"256qam": CQI_TABLE_256QAM, "64qam": CQI_TABLE_64QAM}
+
+# The lookups of `cqi_index` and `spectral_efficiency`, built once: every rate of the period and
+# of Max Rate's search goes through them. Efficiency index 0 is the outage below CQI 1.
+_THRESHOLDS_LIN = {
+    name: db_to_lin(np.asarray(table.sinr_threshold_db)) for name, table in _CQI_TABLES.items()
+}
+_EFFICIENCY_WITH_OUTAGE = {
+    name: np.concatenate([[0.0], table.efficiency_bps_hz]) for name, table in _CQI_TABLES.items()
+}
 
 
 def peak_efficiency(link: LinkModel) -> float:
@@ -175,9 +133,9 @@ def cqi_table(name: str) -> CqiTable:
 def cqi_index(sinr_lin: ArrayLike, table: str = "256qam") -> NDArray[np.int64]:
     """CQI 0..15 the SINR supports: the highest whose 10% BLER threshold it reaches
     (0: below CQI 1, outage). ``sinr_lin`` linear, any shape; same shape out."""
+    cqi_table(table)  # refuses an unknown name in one line
     sinr_lin = np.asarray(sinr_lin, dtype=np.float64)
-    thresholds_lin = db_to_lin(np.asarray(cqi_table(table).sinr_threshold_db))
-    return np.searchsorted(thresholds_lin, sinr_lin, side="right").astype(np.int64)
+    return np.searchsorted(_THRESHOLDS_LIN[table], sinr_lin, side="right").astype(np.int64)
 
 
 def spectral_efficiency(sinr_lin: ArrayLike, link: LinkModel) -> NDArray[np.float64]:
@@ -189,8 +147,7 @@ def spectral_efficiency(sinr_lin: ArrayLike, link: LinkModel) -> NDArray[np.floa
     if link.rate_model == "shannon":
         return np.log2(1.0 + sinr_lin)
     if link.rate_model == "nr_cqi":
-        efficiency = np.concatenate([[0.0], cqi_table(link.cqi_table).efficiency_bps_hz])
-        return efficiency[cqi_index(sinr_lin, link.cqi_table)]
+        return _EFFICIENCY_WITH_OUTAGE[link.cqi_table][cqi_index(sinr_lin, link.cqi_table)]
     if link.rate_model == "truncated_shannon":
         below = sinr_lin < db_to_lin(link.sinr_min_db)
         shaped = np.minimum(link.alpha * np.log2(1.0 + sinr_lin), link.se_max_bps_hz)
