@@ -59,7 +59,7 @@ class SceneMeasures(NamedTuple):
     """One row per present CAV: v_m^1, true value, sendable cells, distance to the RSU."""
 
 
-def _received_and_confidences(detector: BevDetector, config: SimConfig, encoded):
+def received_and_confidences(detector: BevDetector, config: SimConfig, encoded):
     """The CAV features as the RSU receives them (quantised), C_0 [1, H, W] and the CAVs'
     dense confidence C_m [1, M, H, W], zero on padded slots."""
     rsu, mask = encoded.rsu_features, encoded.cav_mask
@@ -69,7 +69,7 @@ def _received_and_confidences(detector: BevDetector, config: SimConfig, encoded)
     return cavs, rsu_conf, cav_conf * mask[:, :, None, None]
 
 
-def _fused_outcomes(detector: BevDetector, config: SimConfig, encoded, cavs, sent, gt_boxes):
+def fused_outcomes(detector: BevDetector, config: SimConfig, encoded, cavs, sent, gt_boxes):
     """L_det [B] and detections of the RSU fusing the cells ``sent`` [B, M, H, W] of ``cavs``."""
     rsu, mask = encoded.rsu_features, encoded.cav_mask
     batch = len(sent)
@@ -85,6 +85,15 @@ def _fused_outcomes(detector: BevDetector, config: SimConfig, encoded, cavs, sen
     return loss, detect(head, config.perception)
 
 
+def sendable_gain(detector: BevDetector, config: SimConfig, encoded):
+    """The received CAV features (`received_and_confidences`) and each cell's gain G_m^1
+    [1, M, H, W] (Eq. 5) on the sparse confidence the CAVs transmit: the cells a CAV would send
+    are those of positive gain."""
+    cavs, rsu_conf, cav_conf = received_and_confidences(detector, config, encoded)
+    cav_conf = sparse_confidence(cav_conf, config.perception.sparse_confidence_threshold)
+    return cavs, gain_map(cav_conf, request_map(rsu_conf))
+
+
 @torch.no_grad()
 def scene_measures(
     detector: BevDetector,
@@ -98,9 +107,7 @@ def scene_measures(
     """The delivery curve and the per-CAV values of one scene (an `EncodedBatch` of one)."""
     mask = encoded.cav_mask
     num_cavs = mask.shape[1]
-    cavs, rsu_conf, cav_conf = _received_and_confidences(detector, config, encoded)
-    cav_conf = sparse_confidence(cav_conf, config.perception.sparse_confidence_threshold)
-    gain = gain_map(cav_conf, request_map(rsu_conf))  # [1, M, H, W]
+    cavs, gain = sendable_gain(detector, config, encoded)  # gain [1, M, H, W]
     value = gain.sum(dim=(-2, -1))[0].numpy()
     sendable = gain[0] > 0
     none = torch.zeros_like(gain, dtype=torch.bool)
@@ -127,7 +134,7 @@ def scene_measures(
         alone = torch.zeros_like(gain[0], dtype=torch.bool)
         alone[m] = True
         masks.append(alone)
-    loss, dets = _fused_outcomes(detector, config, encoded, cavs, torch.stack(masks), gt_boxes)
+    loss, dets = fused_outcomes(detector, config, encoded, cavs, torch.stack(masks), gt_boxes)
     base_loss = float(loss[0])
     curve = [
         {"kind": kind, "cells": n, "cells_sent": sent_count, "det_loss": float(loss[1 + i]),
@@ -228,7 +235,7 @@ def threshold_rows(
     """Per threshold: each CAV's v_m and sendable cells under that threshold beside its true
     value (threshold-free: from ``cav_rows`` of `scene_measures`), and the detections with
     every sendable cell fused. The confidences are computed once, the fusions in one batch."""
-    cavs, rsu_conf, dense = _received_and_confidences(detector, config, encoded)
+    cavs, rsu_conf, dense = received_and_confidences(detector, config, encoded)
     request = request_map(rsu_conf)
     rows, sent = [], []
     for threshold in thresholds:
@@ -245,7 +252,7 @@ def threshold_rows(
                     "sendable_cells": int((gain[m] > 0).sum()),
                 }
             )
-    _, dets = _fused_outcomes(detector, config, encoded, cavs, torch.stack(sent), gt_boxes)
+    _, dets = fused_outcomes(detector, config, encoded, cavs, torch.stack(sent), gt_boxes)
     return rows, dict(zip(thresholds, dets, strict=True))
 
 

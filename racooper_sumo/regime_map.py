@@ -133,13 +133,10 @@ def _channel_overrides(condition: Condition) -> dict:
 def _sparse_bound(detector, config: SimConfig, encoded, gt: np.ndarray):
     """Detections and L_det with every cell of positive gain (Eq. 5, sparse confidence) fused:
     the best a sparse delivery can do, whatever the channel."""
-    from racooper_sumo.perception.selection import gain_map, request_map, sparse_confidence
-    from racooper_sumo.regime import _fused_outcomes, _received_and_confidences
+    from racooper_sumo.regime import fused_outcomes, sendable_gain
 
-    cavs, rsu_conf, cav_conf = _received_and_confidences(detector, config, encoded)
-    cav_conf = sparse_confidence(cav_conf, config.perception.sparse_confidence_threshold)
-    sent = gain_map(cav_conf, request_map(rsu_conf)) > 0
-    loss, dets = _fused_outcomes(detector, config, encoded, cavs, sent, gt)
+    cavs, gain = sendable_gain(detector, config, encoded)
+    loss, dets = fused_outcomes(detector, config, encoded, cavs, gain > 0, gt)
     return dets[0], float(loss[0])
 
 
