@@ -13,7 +13,7 @@ from test_mobility import make_snapshot  # the snapshot builder of the mobility 
 
 from racooper_sumo.config import ConfigError, TrafficConfig, with_overrides
 from racooper_sumo.mobility import CavSlots, connected_share_draw
-from racooper_sumo.perception.detector import EncodedBatch
+from racooper_sumo.perception.detector import EncodedBatch, load_detector
 from racooper_sumo.perception.loss import detection_loss
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.perception.quantise import quantise
@@ -319,6 +319,26 @@ def test_det_loss_after_predicts_the_step_it_looks_ahead_to(detector):
         trial = copy.deepcopy(periods)
         result = trial.step(rb_all[action][None], power_all[action][None])
         assert result.det_loss[0] == pytest.approx(predicted[action], rel=1e-4, abs=1e-5)
+
+
+def test_det_loss_after_on_the_changed_cells_equals_the_dense_heads():
+    """The look-ahead recomputes only what each candidate's cells reach; the dense path
+    (every candidate's whole map through the heads) must give the same loss to every action.
+    The shipped detector: its confidences make cells worth sending, so the actions differ."""
+    config = config_32m()
+    periods, _ = _tiny_periods(load_detector(None, config.perception, config.features), 2)
+    rb_all, power_all = joint_actions(4, 2, 3)
+    for _ in range(3):
+        periods.step(np.zeros((2, 4), dtype=np.int64), np.zeros((2, 4), dtype=np.int64))
+        sparse = periods.det_loss_after(1, rb_all, power_all)
+        dense_periods = copy.deepcopy(periods)
+        dense_periods.incremental = None
+        dense = dense_periods.det_loss_after(1, rb_all, power_all)
+        assert np.array_equal(np.isfinite(sparse), np.isfinite(dense))
+        finite = np.isfinite(dense)
+        assert finite.sum() >= 2
+        np.testing.assert_allclose(sparse[finite], dense[finite], rtol=1e-5, atol=1e-6)
+        assert len(np.unique(np.round(dense[finite], 6))) >= 2  # the actions differ
 
 
 def test_oracle_takes_the_lowest_loss_and_breaks_ties_by_rate():

@@ -95,17 +95,13 @@ def _sigmoid_focal(logits: Tensor, labels: Tensor, alpha: float, gamma: float) -
     return alpha_t * (1 - p_t) ** gamma * ce
 
 
-def detection_loss(
+def _anchor_terms(
     head: HeadOutput, targets: Targets, perception: PerceptionConfig
-) -> DetectionLoss:
-    """L_det = w_cls L_cls + w_loc L_loc + w_dir L_dir per sample (Eq. 16)."""
+) -> tuple[Tensor, Tensor, Tensor]:
+    """L_cls, L_loc and L_dir of every anchor of every cell, before the division by the
+    positives: three tensors [B, A, X, Y]."""
     positives = targets.labels
-    num_pos = positives.flatten(1).sum(dim=1).clamp(min=1.0)
-    cls = (
-        _sigmoid_focal(head.cls_logits, positives, perception.focal_alpha, perception.focal_gamma)
-        .flatten(1)
-        .sum(dim=1)
-    )
+    cls = _sigmoid_focal(head.cls_logits, positives, perception.focal_alpha, perception.focal_gamma)
     pred, target = head.reg, targets.reg
     # sin-difference trick: the yaw term is sin(pred - target), written as products so the
     # loss is smooth and blind to a flip by pi (which the direction bin resolves).
@@ -116,20 +112,41 @@ def detection_loss(
     loc_terms = F.smooth_l1_loss(pred[:, :, :4], target[:, :, :4], reduction="none", beta=1 / 9)
     yaw_term = F.smooth_l1_loss(yaw_diff, torch.zeros_like(yaw_diff), reduction="none", beta=1 / 9)
     loc = (loc_terms.sum(dim=2) + yaw_term) * positives
-    loc = loc.flatten(1).sum(dim=1)
     dir_ce = F.cross_entropy(
         head.dir_logits.permute(0, 1, 3, 4, 2).reshape(-1, 2),
         targets.direction.reshape(-1),
         reduction="none",
     ).view_as(positives)
-    direction = (dir_ce * positives).flatten(1).sum(dim=1)
-    cls, loc, direction = cls / num_pos, loc / num_pos, direction / num_pos
+    return cls, loc, dir_ce * positives
+
+
+def detection_loss(
+    head: HeadOutput, targets: Targets, perception: PerceptionConfig
+) -> DetectionLoss:
+    """L_det = w_cls L_cls + w_loc L_loc + w_dir L_dir per sample (Eq. 16)."""
+    num_pos = targets.labels.flatten(1).sum(dim=1).clamp(min=1.0)
+    cls, loc, direction = (
+        t.flatten(1).sum(dim=1) / num_pos for t in _anchor_terms(head, targets, perception)
+    )
     total = (
         perception.loss_cls_weight * cls
         + perception.loss_loc_weight * loc
         + perception.loss_dir_weight * direction
     )
     return DetectionLoss(total=total, cls=cls, loc=loc, dir=direction)
+
+
+def cell_loss_sums(head: HeadOutput, targets: Targets, perception: PerceptionConfig) -> Tensor:
+    """Each cell's share of L_det times the sample's positives: [B, X, Y]. L_det of a sample is
+    the sum of its cells' shares over max(1, its positives), so a change confined to a few
+    cells changes L_det by the change of their sums alone (the oracle's look-ahead)."""
+    cls, loc, direction = _anchor_terms(head, targets, perception)
+    weighted = (
+        perception.loss_cls_weight * cls
+        + perception.loss_loc_weight * loc
+        + perception.loss_dir_weight * direction
+    )
+    return weighted.sum(dim=1)
 
 
 def decode_boxes(head: HeadOutput, perception: PerceptionConfig) -> tuple[Tensor, Tensor]:

@@ -274,10 +274,55 @@ class IncrementalHeads:
         self.outputs[env, i, j] = out @ self.head_weight + self.head_bias
         return changed
 
+    @torch.no_grad()
+    def variants(
+        self, row: int, count: int, cells: Tensor, values: Tensor
+    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """The heads of ``count`` variants of map ``row``, the cache left untouched.
+
+        Variant b is map ``row`` with its reduced cells ``cells`` (flat indices ``b X Y + x Y +
+        y``, b < count) set to ``values`` [N, C]. Each trunk layer is recomputed only where
+        `update` would recompute it, reading the cached row wherever a variant did not change
+        it. Returns (variant, x, y) of every head row that may differ from the row's and those
+        rows [N', O]; every other head row of a variant equals ``outputs[row]``.
+        """
+        size_x, size_y = self.size
+        padded = (size_x + 2) * (size_y + 2)
+        variant = torch.div(cells, size_x * size_y, rounding_mode="floor")
+        x = torch.div(cells % (size_x * size_y), size_y, rounding_mode="floor")
+        y = cells % size_y
+        reach = torch.zeros(count, 1, size_x, size_y)
+        reach[variant, 0, x, y] = 1.0
+        written = (variant * (size_x + 2) + x + 1) * (size_y + 2) + y + 1
+        override = values
+        out = values
+        for index, (weight, bias) in enumerate(self.layers):
+            slot = torch.full((count * padded,), -1, dtype=torch.long)
+            slot[written] = torch.arange(len(written))
+            reach = torch.nn.functional.max_pool2d(reach, 3, stride=1, padding=1)
+            variant, x, y = reach[:, 0].nonzero(as_tuple=True)
+            corner = (variant * (size_x + 2) + x) * (size_y + 2) + y
+            where = corner[:, None] + self._offsets  # [N, 9] in the variants' padded maps
+            source = self.inputs[index][row].view(-1, self.inputs[index].shape[-1])
+            patches = source[where % padded]
+            taken = slot[where]
+            hit = taken >= 0
+            patches[hit] = override[taken[hit]]
+            out = torch.relu(patches.view(len(variant), -1) @ weight.flatten(0, 2) + bias)
+            written = (variant * (size_x + 2) + x + 1) * (size_y + 2) + y + 1
+            override = out
+        return variant, x, y, out @ self.head_weight + self.head_bias
+
+    def rows_as_heads(self, rows: Tensor) -> HeadOutput:
+        """Head rows [N, O] as the heads' output of N one-cell maps."""
+        return self._split(rows[:, :, None, None])
+
     def head_output(self, maps: Tensor | None = None) -> HeadOutput:
         """The heads' output of rows ``maps`` (all when None), as `BevDetector.heads` gives it."""
         out = self.outputs if maps is None else self.outputs[maps]
-        out = out.permute(0, 3, 1, 2)
+        return self._split(out.permute(0, 3, 1, 2))
+
+    def _split(self, out: Tensor) -> HeadOutput:
         batch, _, size_x, size_y = out.shape
         a = self.anchors
         return HeadOutput(

@@ -22,7 +22,7 @@ import torch
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import EncodedBatch
-from racooper_sumo.perception.loss import detection_loss, encode_targets
+from racooper_sumo.perception.loss import cell_loss_sums, detection_loss, encode_targets
 from racooper_sumo.perception.model import BevDetector, HeadOutput, IncrementalHeads
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.perception.quantise import quantise
@@ -324,6 +324,9 @@ class CollaborativePeriods:
                 torch.from_numpy(vectors[chunk]),
                 self.rsu_confidence[env].expand(n, *self.rsu_confidence.shape[1:]),
             )
+            if self.incremental is not None:
+                losses[chunk] = self._loss_of_variants(env, out.mask)
+                continue
             head = self._fuse_and_detect(
                 self.rsu_features[env].expand(n, *self.rsu_features.shape[1:]),
                 self.cav_features[env].expand(n, *self.cav_features.shape[1:]),
@@ -337,6 +340,35 @@ class CollaborativePeriods:
             parts = detection_loss(head, targets, self.config.perception)
             losses[chunk] = parts.total.numpy()
         return losses[inverse.reshape(-1)]
+
+    def _loss_of_variants(self, env: int, new_cells: torch.Tensor) -> np.ndarray:
+        """L_det of env ``env`` were each of B variants' cells ``new_cells`` [B, M, H, W]
+        received now, env's state untouched (max fusion). Only the cells a variant changes and
+        what the trunk carries from them are computed (`IncrementalHeads.variants`); L_det is
+        additive over cells (`cell_loss_sums`), so each variant's is env's plus the change of
+        those cells' shares."""
+        count, _, height, width = new_cells.shape
+        channels = self.fused_cells.shape[-1]
+        variant, cav, row, col = new_cells.nonzero(as_tuple=True)
+        flat = (variant * height + row) * width + col
+        if len(flat) == 0:
+            return np.full(count, self.det_loss[env])
+        cells, slot = torch.unique(flat, return_inverse=True)
+        fused = self.fused_cells[env].view(-1, channels)[cells % (height * width)].clone()
+        received = self.cav_features[env, cav, :, row, col]
+        fused.scatter_reduce_(0, slot[:, None].expand(-1, channels), received, "amax")
+        values = self.detector.reduce_cells(fused)
+        heads = self.incremental
+        which, x, y, rows = heads.variants(env, count, cells, values)
+        labels, reg, direction = (field[env][..., x, y].movedim(-1, 0) for field in self.targets)
+        targets = type(self.targets)(*(t[..., None, None] for t in (labels, reg, direction)))
+        perception = self.config.perception
+        after = cell_loss_sums(heads.rows_as_heads(rows), targets, perception)[:, 0, 0]
+        before = cell_loss_sums(heads.rows_as_heads(heads.outputs[env, x, y]), targets, perception)
+        change = torch.zeros(count, dtype=torch.float64)
+        change.index_add_(0, which, (after - before[:, 0, 0]).double())
+        positives = float(self.targets.labels[env].sum().clamp(min=1.0))
+        return self.det_loss[env] + change.numpy() / positives
 
     def _fuse_and_detect(
         self,
