@@ -657,6 +657,12 @@ def load_config(path: str | Path | None = None, base: SimConfig | None = None) -
     config = base if base is not None else SimConfig()
     if path is None:
         return config
+    return with_overrides(config, config_overrides(path))
+
+
+def config_overrides(path: str | Path) -> dict[str, Any]:
+    """The nested overrides of the TOML file at ``path``, checked against the defaults (an
+    unknown key or a bad value is refused here, naming the file)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"config file {path}: not found; pass an existing .toml file")
@@ -664,4 +670,5 @@ def load_config(path: str | Path | None = None, base: SimConfig | None = None) -
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {path}: not valid TOML ({exc})") from None
-    return with_overrides(config, data)
+    with_overrides(SimConfig(), data)
+    return data

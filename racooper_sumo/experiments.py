@@ -218,29 +218,43 @@ def on_data(experiment: Experiment, data: DataFrames) -> Experiment:
 
 def _check_same_data(path: Path, data: DataFrames) -> None:
     """A sweep on frames resumes only on the same frames: ``path`` keeps what they were."""
+    wanted = {**data._asdict(), "root": str(Path(data.root).resolve())}
+    _check_same(path, wanted, "on other frames")
+
+
+def _check_same(path: Path, wanted: dict, what: str, rows: Path | None = None) -> None:
+    """Keep ``wanted`` in ``path``, or refuse when ``path`` keeps something else. ``rows``:
+    the sweep's CSV, whose rows written before ``path`` existed ran with ``{}``."""
     from racooper_sumo.io import write_json_atomic
 
-    wanted = {**data._asdict(), "root": str(Path(data.root).resolve())}
     if path.is_file():
         kept = json.loads(path.read_text())
-        if kept != wanted:
-            raise ValueError(
-                f"{path}: this sweep ran on other frames ({kept}); use another --out or remove "
-                "the sweep's files"
-            )
-        return
-    write_json_atomic(wanted, path)
+    elif rows is not None and rows.is_file():
+        kept = {}
+    else:
+        kept = wanted
+    if kept != wanted:
+        raise ValueError(
+            f"{path.parent}: this sweep ran {what} ({kept}); use another --out or remove the "
+            "sweep's files"
+        )
+    if not path.is_file():
+        write_json_atomic(wanted, path)
 
 
 def _key(x: Any, seed: int) -> str:
     return f"{x}|{seed}"
 
 
-def _done_keys(path: Path) -> set[str]:
+def _done_methods(path: Path) -> dict[str, set[str]]:
+    """The methods already in ``path`` for each (point, seed) key."""
+    done: dict[str, set[str]] = {}
     if not path.is_file():
-        return set()
+        return done
     frame = pd.read_csv(path)
-    return {_key(x, s) for x, s in zip(frame["x"], frame["seed"], strict=True)}
+    for x, seed, method in zip(frame["x"], frame["seed"], frame["method"], strict=True):
+        done.setdefault(_key(x, seed), set()).add(method)
+    return done
 
 
 def _append_rows(path: Path, rows: list[dict]) -> None:
@@ -288,17 +302,34 @@ def run_sweep(
     on_point: Callable[[str], None] = print,
     data: DataFrames | None = None,
     policies: Mapping[str, str] | None = None,
+    base_overrides: Mapping[str, Any] | None = None,
 ) -> Path:
-    """Run every (point, seed) not yet in ``<out_dir>/<name>.csv``; returns that CSV. With
-    ``data``, on its frames (``experiment`` as `on_data` names it)."""
+    """Run every (point, seed, method) not yet in ``<out_dir>/<name>.csv``; returns that CSV.
+    A method added to a finished sweep runs alone: its rows equal those of a run with every
+    method (each method's streams are keyed by its name, not by the others). With
+    ``data``, on its frames (``experiment`` as `on_data` names it). ``base_overrides`` (a
+    ``--config`` file's) apply under every point's own; ``<name>_config.json`` keeps them, so
+    a sweep resumes only under the same ones."""
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{experiment.name}.csv"
     if data is not None:
         _check_same_data(out_dir / f"{experiment.name}_data.json", data)
-    done = _done_keys(path)
-    todo = [(p, s) for p in experiment.points for s in seeds if _key(p.x, s) not in done]
+    base = dict(base_overrides or {})
+    _check_same(out_dir / f"{experiment.name}_config.json", base, "under another --config", path)
+    if base:
+        experiment = experiment._replace(
+            points=[p._replace(overrides=_merge(base, p.overrides)) for p in experiment.points]
+        )
+    done = _done_methods(path)
+    todo, missing = [], []
+    for p in experiment.points:
+        for s in seeds:
+            left = [m for m in methods if m not in done.get(_key(p.x, s), set())]
+            if left:
+                todo.append((p, s))
+                missing.append(left)
     if not todo:
-        on_point(f"{experiment.name}: every point already in {path}")
+        on_point(f"{experiment.name}: every point and method already in {path}")
         return path
     header = _columns(path)
 
@@ -311,8 +342,8 @@ def run_sweep(
         on_point(f"{experiment.name}: x={point.x} seed={seed} done")
 
     args = [
-        (p.overrides, s, episodes, list(methods), str(net), quick_warmup, data, policies)
-        for p, s in todo
+        (p.overrides, s, episodes, left, str(net), quick_warmup, data, policies)
+        for (p, s), left in zip(todo, missing, strict=True)
     ]
     if backend == "ray":
         import ray

@@ -43,6 +43,30 @@ def test_sweep_appends_per_point_and_resumes_without_redoing(tmp_path):
     pd.testing.assert_frame_equal(both.iloc[: len(first)], first)
     rate = both.set_index(["x", "method"])["sum_rate_mbps"]
     assert rate[(3.5, "max_rate")] > rate[(2.5, "max_rate")]  # more bandwidth, more rate
+    # A method added later runs alone, for every point and seed, and nothing else reruns.
+    messages.clear()
+    ex.run_sweep(
+        _experiment([2.5, 3.5]), tmp_path, **{**kwargs, "methods": [*METHODS, "max_features"]}
+    )
+    assert sorted(messages) == ["toy: x=2.5 seed=0 done", "toy: x=3.5 seed=0 done"]
+    three = pd.read_csv(path)
+    pd.testing.assert_frame_equal(three.iloc[: len(both)], both)
+    assert sorted(three["method"].iloc[len(both) :]) == ["max_features", "max_features"]
+
+
+def test_a_config_file_applies_under_every_point_and_a_resume_keeps_it(tmp_path):
+    kwargs = dict(
+        seeds=[0], episodes=1, methods=["max_rate"], net=BUNDLED_NET, workers=1,
+        quick_warmup=True, on_point=lambda _: None,
+    )  # fmt: skip
+    shannon = {"channel": {"rate_model": "shannon"}}
+    path = ex.run_sweep(_experiment([3.0]), tmp_path, base_overrides=shannon, **kwargs)
+    rate = pd.read_csv(path)["sum_rate_mbps"].item()
+    # nr_cqi tops out at 7.4063 bit/s/Hz on the 3 MHz; only Eq. 12's Shannon goes beyond.
+    assert rate > 7.4063 * 3.0
+    with pytest.raises(ValueError, match="under another --config"):
+        ex.run_sweep(_experiment([3.0, 3.5]), tmp_path, **kwargs)
+    assert len(pd.read_csv(path)) == 1
 
 
 def test_ray_backend_matches_local_processes(tmp_path):

@@ -16,7 +16,7 @@ from racooper_sumo.cli.arguments import (
     whole_number,
 )
 from racooper_sumo.cli.output import OutputFolder
-from racooper_sumo.config import load_config, with_overrides
+from racooper_sumo.config import config_overrides, load_config, with_overrides
 from racooper_sumo.protocol import MAP_SEEDS
 from racooper_sumo.scenario import BUNDLED_NET
 
@@ -57,8 +57,14 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--reference {args.reference}: not among the methods ({', '.join(methods)}); "
             "pass one of them, or add it to --methods or as --policy NAME=FILE"
         )
+    base = config_overrides(args.config) if args.config is not None else {}
+    if args.weights is not None:
+        raise UsageError(
+            f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
+            "(experiment regime takes it)"
+        )
     if args.name in ("case_study", "all"):
-        config = load_config(None)
+        config = load_config(args.config)
         if args.rsu_junction:
             config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
         if args.quick:
@@ -97,6 +103,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             quick_warmup=args.quick,
             data=data,
             policies=policies,
+            base_overrides=base,
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
@@ -288,7 +295,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         ),
     )
     experiment.add_argument(
-        "--config", type=Path, help="TOML file overriding configuration fields (regime only)"
+        "--config",
+        type=Path,
+        help="TOML file overriding configuration fields, under each sweep point's own",
     )
     experiment.add_argument(
         "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
