@@ -1,6 +1,7 @@
 """Detector pieces: voxels, targets <-> decoding, the loss, training, weights on disk."""
 
 import dataclasses
+import types
 
 import numpy as np
 import pytest
@@ -75,6 +76,21 @@ def test_loss_small_for_perfect_heads_and_large_for_wrong_ones():
         + PERCEPTION.loss_dir_weight * bad.dir
     )
     torch.testing.assert_close(bad.total, weighted)
+
+
+def test_the_validation_split_spans_several_scenes_when_one_is_too_small():
+    class Scenes:
+        root = "toy"
+        scenes = [types.SimpleNamespace(num_frames=10) for _ in range(6)]  # frames 0-59
+
+    one = split_by_scene(Scenes(), val_frames=4, test_frames=20)
+    assert one.test == list(range(40, 60)) and one.val == [30, 31, 32, 33]
+    assert one.train == list(range(30))  # the rest of the validation scene is unused
+    several = split_by_scene(Scenes(), val_frames=25, test_frames=20)
+    assert several.val == [*range(10, 15), *range(20, 40)]  # three scenes, the earliest cut
+    assert several.train == list(range(10))
+    capped = split_by_scene(Scenes(), val_frames=1000, test_frames=20)
+    assert capped.train == list(range(10)) and capped.val == list(range(10, 40))
 
 
 def test_training_reduces_the_loss_and_weights_round_trip(tiny_recording, tmp_path):

@@ -403,9 +403,11 @@ class Split(NamedTuple):
 
 
 def split_by_scene(dataset, val_frames: int = 15, test_frames: int = 300) -> Split:
-    """Last scenes to test (until ``test_frames``), the scene before them gives the first
-    ``val_frames`` frames to validation (the rest of it unused), the others train (Table II:
-    2578 / 15 / 300 frames)."""
+    """Last scenes to test (until ``test_frames``); the scenes before them give validation
+    ``val_frames`` frames, taking whole scenes from the last backwards and the first frames of
+    the earliest one it reaches (the rest of that scene unused); the others train. Table II:
+    2578 / 15 / 300 frames, 15 frames of one scene; ``val_frames = 300`` on 100-frame scenes
+    validates on three scenes. At least one scene always trains."""
     scene_ranges = []
     start = 0
     for scene in dataset.scenes:
@@ -421,7 +423,9 @@ def split_by_scene(dataset, val_frames: int = 15, test_frames: int = 300) -> Spl
     test: list[int] = []
     while scene_ranges and len(test) < test_frames and len(scene_ranges) > 2:
         test = scene_ranges.pop() + test
-    val = scene_ranges.pop()[:val_frames]
+    val: list[int] = []
+    while len(val) < val_frames and len(scene_ranges) > 1:
+        val = scene_ranges.pop()[: val_frames - len(val)] + val
     train = [i for frames in scene_ranges for i in frames]
     return Split(train, val, test)
 
