@@ -238,8 +238,12 @@ def _tiny_periods(detector, num_envs: int, seed: int = 0, overrides: dict | None
     return periods, encoded
 
 
-def test_incremental_period_equals_dense_fusion_and_heads(detector):
+def test_incremental_period_equals_dense_fusion_and_heads():
+    """The shipped detector: a fresh one marks no cell worth sending, so nothing would move."""
+    config = config_32m()
+    detector = load_detector(None, config.perception, config.features)
     periods, encoded = _tiny_periods(detector, num_envs=2)
+    start = periods.det_loss.copy()
     rng = np.random.default_rng(4)
     for _ in range(3):
         rb = rng.integers(0, 2, size=(2, 4))
@@ -257,8 +261,10 @@ def test_incremental_period_equals_dense_fusion_and_heads(detector):
         assert torch.allclose(head.reg, dense.reg, atol=1e-4)
         assert torch.allclose(head.dir_logits, dense.dir_logits, atol=1e-4)
         assert torch.allclose(periods.rsu_confidence, detector.confidence_from(dense), atol=1e-5)
-        loss = detection_loss(dense, periods.targets, periods.config.perception).total.numpy()
-        np.testing.assert_allclose(periods.det_loss, loss, rtol=1e-4, atol=1e-5)
+        parts = detection_loss(dense, periods.targets, periods.config.perception)
+        np.testing.assert_allclose(periods.det_loss, parts.total.numpy(), rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(periods.cls_loss, parts.cls.numpy(), rtol=1e-5, atol=1e-6)
+    assert np.abs(periods.det_loss - start).min() > 1e-4  # every env's steps moved its loss
 
 
 def _with_trained_norms(detector):

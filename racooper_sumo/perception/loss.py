@@ -136,17 +136,20 @@ def detection_loss(
     return DetectionLoss(total=total, cls=cls, loc=loc, dir=direction)
 
 
-def cell_loss_sums(head: HeadOutput, targets: Targets, perception: PerceptionConfig) -> Tensor:
-    """Each cell's share of L_det times the sample's positives: [B, X, Y]. L_det of a sample is
-    the sum of its cells' shares over max(1, its positives), so a change confined to a few
-    cells changes L_det by the change of their sums alone (the oracle's look-ahead)."""
-    cls, loc, direction = _anchor_terms(head, targets, perception)
-    weighted = (
+def cell_loss_sums(
+    head: HeadOutput, targets: Targets, perception: PerceptionConfig
+) -> DetectionLoss:
+    """Each cell's share of every term of L_det times the sample's positives, each [B, X, Y].
+    A term of a sample is the sum of its cells' shares over max(1, its positives), so a change
+    confined to a few cells changes L_det by the change of their shares alone (the step's
+    incremental loss and the oracle's look-ahead)."""
+    cls, loc, direction = (t.sum(dim=1) for t in _anchor_terms(head, targets, perception))
+    total = (
         perception.loss_cls_weight * cls
         + perception.loss_loc_weight * loc
         + perception.loss_dir_weight * direction
     )
-    return weighted.sum(dim=1)
+    return DetectionLoss(total=total, cls=cls, loc=loc, dir=direction)
 
 
 def decode_boxes(head: HeadOutput, perception: PerceptionConfig) -> tuple[Tensor, Tensor]:

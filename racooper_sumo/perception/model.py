@@ -232,6 +232,8 @@ class IncrementalHeads:
         self.outputs = torch.zeros(num_maps, size_x, size_y, len(self.head_bias))
         offsets = [dx * (size_y + 2) + dy for dx in range(3) for dy in range(3)]
         self._offsets = torch.tensor(offsets, dtype=torch.long)
+        self.last_rows: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
+        """(map, x, y, rows before) of the head rows the last `update` rewrote."""
 
     @torch.no_grad()
     def reset(self, maps: Tensor, reduced: Tensor) -> HeadOutput:
@@ -249,7 +251,8 @@ class IncrementalHeads:
     def update(self, cells: Tensor, values: Tensor) -> Tensor:
         """Set the reduced map's ``cells`` [N] (flat indices ``b X Y + x Y + y``, as
         `scatter_max_cells` returns them) to ``values`` [N, C] and recompute what they reach.
-        Returns the maps that changed, sorted and unique."""
+        Returns the maps that changed, sorted and unique; ``last_rows`` holds (map, x, y) of
+        every head row rewritten and those rows as they were before."""
         size_x, size_y = self.size
         maps = torch.div(cells, size_x * size_y, rounding_mode="floor")
         if len(cells) == 0:
@@ -271,6 +274,7 @@ class IncrementalHeads:
             out = torch.relu(patches.view(len(env), -1) @ weight.flatten(0, 2) + bias)
             if index + 1 < len(self.layers):
                 self.inputs[index + 1][env, i + 1, j + 1] = out
+        self.last_rows = (env, i, j, self.outputs[env, i, j])
         self.outputs[env, i, j] = out @ self.head_weight + self.head_bias
         return changed
 

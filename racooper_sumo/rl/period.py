@@ -22,7 +22,12 @@ import torch
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import EncodedBatch
-from racooper_sumo.perception.loss import cell_loss_sums, detection_loss, encode_targets
+from racooper_sumo.perception.loss import (
+    DetectionLoss,
+    cell_loss_sums,
+    detection_loss,
+    encode_targets,
+)
 from racooper_sumo.perception.model import BevDetector, HeadOutput, IncrementalHeads
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.perception.quantise import quantise
@@ -360,15 +365,13 @@ class CollaborativePeriods:
         values = self.detector.reduce_cells(fused)
         heads = self.incremental
         which, x, y, rows = heads.variants(env, count, cells, values)
-        labels, reg, direction = (field[env][..., x, y].movedim(-1, 0) for field in self.targets)
-        targets = type(self.targets)(*(t[..., None, None] for t in (labels, reg, direction)))
-        perception = self.config.perception
-        after = cell_loss_sums(heads.rows_as_heads(rows), targets, perception)[:, 0, 0]
-        before = cell_loss_sums(heads.rows_as_heads(heads.outputs[env, x, y]), targets, perception)
-        change = torch.zeros(count, dtype=torch.float64)
-        change.index_add_(0, which, (after - before[:, 0, 0]).double())
-        positives = float(self.targets.labels[env].sum().clamp(min=1.0))
-        return self.det_loss[env] + change.numpy() / positives
+        at = torch.full_like(which, env)
+        share = (
+            self._shares(at, x, y, rows).total
+            - self._shares(at, x, y, heads.outputs[env, x, y]).total
+        )
+        change = torch.zeros(count, dtype=torch.float64).index_add_(0, which, share)
+        return self.det_loss[env] + (change / self._positives()[env]).numpy()
 
     def _fuse_and_detect(
         self,
@@ -401,17 +404,50 @@ class CollaborativePeriods:
         )
         loss = self.det_loss.copy()
         if len(changed):
-            maps = self.incremental.update(changed, values)
-            head = self.incremental.head_output(maps)
-            self.rsu_confidence[maps] = self.detector.confidence_from(head)
-            targets = type(self.targets)(*(field[maps] for field in self.targets))
-            parts = detection_loss(head, targets, self.config.perception)
-            index = maps.numpy()
-            loss[index] = parts.total.numpy()
-            self.cls_loss = self.cls_loss.copy()
-            self.cls_loss[index] = parts.cls.numpy()
+            heads = self.incremental
+            heads.update(changed, values)
+            env, x, y, before = heads.last_rows
+            after = heads.outputs[env, x, y]
+            self.rsu_confidence[env, x, y] = torch.sigmoid(after[:, : heads.anchors]).amax(1)
+            change_total, change_cls = self._change_of_shares(env, x, y, before, after)
+            loss += change_total
+            self.cls_loss = self.cls_loss + change_cls
         self.last_head = self.incremental.head_output()
         return loss
+
+    def _shares(
+        self, env: torch.Tensor, x: torch.Tensor, y: torch.Tensor, rows: torch.Tensor
+    ) -> DetectionLoss:
+        """Each head row's share of L_det's terms times its env's positives (`cell_loss_sums`):
+        ``rows`` [N, O] at cells (env, x, y) against env's targets there; each term [N]."""
+        labels, reg, direction = (field[env, ..., x, y] for field in self.targets)
+        targets = type(self.targets)(labels[..., None, None], reg[..., None, None],
+                                     direction[..., None, None])  # fmt: skip
+        heads = self.incremental.rows_as_heads(rows)
+        shares = cell_loss_sums(heads, targets, self.config.perception)
+        return DetectionLoss(*(term[:, 0, 0].double() for term in shares))
+
+    def _positives(self) -> torch.Tensor:
+        """max(1, positives) of every env's targets [E], the divisor of its L_det."""
+        return self.targets.labels.flatten(1).sum(dim=1).clamp(min=1.0).double()
+
+    def _change_of_shares(
+        self,
+        env: torch.Tensor,
+        x: torch.Tensor,
+        y: torch.Tensor,
+        before: torch.Tensor,
+        after: torch.Tensor,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The change of L_det and of L_cls of every env [E] when its head rows at (env, x, y)
+        go from ``before`` to ``after`` [N, O] (L_det is additive over cells)."""  # fmt: skip
+        new, old = self._shares(env, x, y, after), self._shares(env, x, y, before)
+        out = []
+        for term in ("total", "cls"):
+            change = torch.zeros(self.num_envs, dtype=torch.float64)
+            change.index_add_(0, env, getattr(new, term) - getattr(old, term))
+            out.append((change / self._positives()).numpy())
+        return out[0], out[1]
 
     def _reward(
         self,
