@@ -303,13 +303,16 @@ def run_sweep(
     data: DataFrames | None = None,
     policies: Mapping[str, str] | None = None,
     base_overrides: Mapping[str, Any] | None = None,
+    ray_address: str | None = None,
 ) -> Path:
     """Run every (point, seed, method) not yet in ``<out_dir>/<name>.csv``; returns that CSV.
     A method added to a finished sweep runs alone: its rows equal those of a run with every
     method (each method's streams are keyed by its name, not by the others). With
     ``data``, on its frames (``experiment`` as `on_data` names it). ``base_overrides`` (a
     ``--config`` file's) apply under every point's own; ``<name>_config.json`` keeps them, so
-    a sweep resumes only under the same ones."""
+    a sweep resumes only under the same ones. ``backend="ray"`` starts a local Ray with
+    ``workers`` CPUs, or joins the cluster at ``ray_address`` (``ray.init(address=...)``: a
+    head's ``HOST:PORT``, or ``auto``) and takes as many of its CPUs as it offers."""
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{experiment.name}.csv"
     if data is not None:
@@ -349,7 +352,10 @@ def run_sweep(
         import ray
 
         if not ray.is_initialized():
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            if ray_address is not None:
+                ray.init(address=ray_address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         remote = ray.remote(num_cpus=1)(run_point)
         futures = {remote.remote(*a): (p, s) for a, (p, s) in zip(args, todo, strict=True)}
         pending = list(futures)
@@ -357,6 +363,8 @@ def run_sweep(
             ready, pending = ray.wait(pending, num_returns=1)
             point, seed = futures[ready[0]]
             record(point, seed, ray.get(ready[0]))
+    elif ray_address is not None:
+        raise ValueError(f"ray_address={ray_address!r} needs backend='ray'")
     elif backend == "local":
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:

@@ -68,6 +68,7 @@ CASES = [
     (["run", "--config", "{power_nan}"], "power_levels_dbm"),
     (["run", "--config", "{rate_model}"], "channel.rate_model='capped': unknown; known: nr_cqi"),
     (["experiment", "ap", "--config", "{rate_model}"], "channel.rate_model='capped': unknown"),
+    (["experiment", "ap", "--ray-address", "auto", "--backend", "local"], "drop --backend local"),
     (["experiment", "ap", "--config", "{tmp}/none.toml"], "none.toml: not found"),
     (["experiment", "bandwidth", "--weights", "{random}"], "the sweeps run the shipped detector"),
     (["run", "--out", "{regular}"], "exists and is not a folder"),

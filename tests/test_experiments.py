@@ -87,6 +87,30 @@ def test_ray_backend_matches_local_processes(tmp_path):
     pd.testing.assert_frame_equal(local, ray_rows)
 
 
+def test_a_ray_address_joins_that_cluster(tmp_path, monkeypatch):
+    ray = pytest.importorskip("ray")
+    ray.shutdown()
+    joined = []
+    real_init = ray.init
+
+    def init(**kwargs):  # the cluster at the address is a local one started here
+        joined.append(kwargs.get("address"))
+        return real_init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+
+    monkeypatch.setattr(ray, "init", init)
+    kwargs = dict(
+        seeds=[1], episodes=1, methods=["max_rate"], net=BUNDLED_NET, quick_warmup=True,
+        on_point=lambda _: None,
+    )  # fmt: skip
+    path = ex.run_sweep(
+        _experiment([3.0]), tmp_path, backend="ray", ray_address="10.0.0.5:6379", **kwargs
+    )
+    assert joined == ["10.0.0.5:6379"] and len(pd.read_csv(path)) == 1
+    ray.shutdown()
+    with pytest.raises(ValueError, match="needs backend='ray'"):
+        ex.run_sweep(_experiment([3.5]), tmp_path, ray_address="auto", **kwargs)
+
+
 def test_confidence_table_is_a_t_interval_over_seeds(tmp_path):
     path = tmp_path / "s.csv"
     pd.DataFrame(

@@ -58,6 +58,19 @@ def _run_experiment(args: argparse.Namespace) -> int:
             "pass one of them, or add it to --methods or as --policy NAME=FILE"
         )
     base = config_overrides(args.config) if args.config is not None else {}
+    if args.ray_address is not None and args.backend == "local":
+        raise UsageError(
+            f"--ray-address {args.ray_address} runs on Ray; drop --backend local (or the address)"
+        )
+    backend = "ray" if args.ray_address is not None else (args.backend or "local")
+    if backend == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise UsageError(
+                "--backend ray: Ray is not installed; pip install 'racooper-sumo[ray]' (or "
+                "ray), or drop the option"
+            )
     if args.weights is not None:
         raise UsageError(
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
@@ -99,11 +112,12 @@ def _run_experiment(args: argparse.Namespace) -> int:
             methods,
             args.net,
             workers=args.workers,
-            backend=args.backend,
+            backend=backend,
             quick_warmup=args.quick,
             data=data,
             policies=policies,
             base_overrides=base,
+            ray_address=args.ray_address,
         )
         table = ex.confidence_table(path)
         write_csv_atomic(table, out / f"{name}_summary.csv")
@@ -341,7 +355,18 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "protocol; regime-map: default 500; choosing a policy: 900, racooper_sumo.protocol)",
     )
     experiment.add_argument("--workers", type=positive_int, default=2, help="processes (2)")
-    experiment.add_argument("--backend", choices=("local", "ray"), default="local")
+    experiment.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        help="local processes (default) or Ray: a local Ray of --workers CPUs, or the cluster "
+        "of --ray-address",
+    )
+    experiment.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="run the sweep's points on the Ray cluster at ADDR (HOST:PORT of its head, or "
+        "auto); implies --backend ray",
+    )
     experiment.add_argument("--out", type=Path, default=Path("results/experiments"))
     experiment.add_argument(
         "--log-dir",
