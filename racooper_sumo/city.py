@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
 from pettingzoo import ParallelEnv
 
 from racooper_sumo.config import SimConfig
@@ -241,3 +242,117 @@ class CityParallelEnv(ParallelEnv):
 def parallel_env(net: str | Path, **kwargs: Any) -> CityParallelEnv:
     """The city of RSUs on ``net`` as a PettingZoo ParallelEnv (`CityParallelEnv`)."""
     return CityParallelEnv(net, **kwargs)
+
+
+class CityVectorEnv:
+    """The RSUs of one `CityParallelEnv` as the rows of a same-step-autoreset vector env
+    (`rl.vector`'s contract), so that `rl.ppo.train_hppo` trains one set of HPPO weights on
+    every RSU's transitions: the paper's agent shared across the city's RSUs.
+
+    Row r is RSU ``city.possible_agents[r]``. All rows share one period: an RSU whose period
+    terminates early (nothing left to send) waits for the others; while it waits its action
+    is ignored, its reward is 0 and ``infos["waiting"][r]`` is True, so the learner counts no
+    step and trains on no transition of it. When every RSU's period is over the next period
+    starts at all of them (their last observations in ``infos["final_obs"]``).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
+
+    def __init__(self, city: CityParallelEnv) -> None:
+        self.city = city
+        self.agents = list(city.possible_agents)
+        self.num_envs = len(self.agents)
+        self.single_observation_space = city.observation_space(self.agents[0])
+        self.single_action_space = city.action_space(self.agents[0])
+        self._obs = np.zeros((self.num_envs, *self.single_observation_space.shape), np.float32)
+
+    def _stack(self, observations: dict[str, np.ndarray]) -> None:
+        for r, agent in enumerate(self.agents):
+            if agent in observations:
+                self._obs[r] = observations[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        observations, _ = self.city.reset(seed=seed, options=options)
+        self._stack(observations)
+        return self._obs.copy(), {}
+
+    def step(self, actions: np.ndarray):
+        actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs, -1)
+        live = set(self.city.agents)
+        observations, rewards, terminations, truncations, infos = self.city.step(
+            {a: actions[r] for r, a in enumerate(self.agents) if a in live}
+        )
+        n = self.num_envs
+        reward = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        rate, drop = np.zeros(n), np.zeros(n)
+        for r, agent in enumerate(self.agents):
+            if agent in rewards:
+                reward[r] = rewards[agent]
+                terminated[r] = terminations[agent]
+                truncated[r] = truncations[agent]
+                rate[r] = infos[agent]["reward_terms"]["rate"]
+                drop[r] = infos[agent]["reward_terms"]["det_loss_drop"]
+        self._stack(observations)
+        out = {
+            "reward_terms": {"rate": rate, "det_loss_drop": drop},
+            "waiting": np.array([a not in rewards for a in self.agents]),
+        }
+        if not self.city.agents:
+            out["final_obs"] = self._obs.copy()
+            self._stack(self.city.reset()[0])
+        return self._obs.copy(), reward, terminated, truncated, out
+
+    def close(self) -> None:
+        self.city.close()
+
+
+def train_city(
+    config: SimConfig,
+    net: Path,
+    rsu_junction: str,
+    episodes: int,
+    out: Path,
+    log_dir: Path,
+    val_periods: int = 5,
+    val_every: int = 100,
+    hppo: Any = None,
+    resume: bool = False,
+    detector_path: Path | None = None,
+    log: Any = print,
+):
+    """Train one set of HPPO weights on every RSU of the city on ``net`` (`CityVectorEnv`),
+    live: each episode is one RSU's period, so a city period gives one episode per RSU.
+    Validation: the greedy policy's mean return over ``val_periods`` city periods of the first
+    validation seed (`protocol.VALIDATION_SEEDS`, disjoint from every test seed), Random's on
+    the same as the reference; SUMO of the training city is closed while the validation city
+    runs (libsumo: one simulation per process) and the next block restarts it from its seed.
+    Returns the agent (also saved at ``out``)."""
+    from racooper_sumo.protocol import VALIDATION_SEEDS
+    from racooper_sumo.rl.train import check_resume, train_loop
+
+    check_resume(log_dir, resume)
+    train_city_env = CityParallelEnv(net, config, rsu_junction, detector_path)
+    val_city = CityParallelEnv(net, config, rsu_junction, detector_path)
+    train_env, val_env = CityVectorEnv(train_city_env), CityVectorEnv(val_city)
+    try:
+        return train_loop(
+            config,
+            train_env,
+            val_env,
+            val_periods * train_env.num_envs,
+            episodes,
+            out,
+            log_dir,
+            val_every=val_every,
+            hppo=hppo,
+            resume=resume,
+            log=log,
+            before_validation=train_env.close,
+            after_validation=val_env.close,
+            val_seed=VALIDATION_SEEDS[0],
+        )
+    finally:
+        train_env.close()
+        val_env.close()

@@ -1,4 +1,5 @@
-"""``train``: the RACooper (HPPO) or flat PPO policy on a recording's frames."""
+"""``train``: the RACooper (HPPO) or flat PPO policy on a recording's frames, or HPPO live on a
+city of RSUs (``--rsu-junction all`` or a list: one set of weights shared by every RSU)."""
 
 from __future__ import annotations
 
@@ -47,7 +48,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
-    if args.episodes < args.envs:
+    if args.data is not None and args.episodes < args.envs:
         raise ValueError(
             f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
             f"together, so at least {args.envs} are trained; pass --episodes >= {args.envs} "
@@ -61,6 +62,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
             "without --resume to start fresh, or pass the --log-dir of the run to continue"
         )
     check_output_file(out, "--out")
+    if (
+        args.data is None
+        or "," in (config.traffic.rsu_junction or "")
+        or (config.traffic.rsu_junction == "all")
+    ):
+        return _train_city(args, config, hppo, out, log_dir)
     if not args.data.is_dir():
         raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
     from racooper_sumo.rl.train import train_racooper
@@ -107,15 +114,77 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
+    """HPPO live on the city of ``--rsu-junction`` (`city.train_city`)."""
+    from racooper_sumo.cli.arguments import check_net_rsus
+
+    spec = config.traffic.rsu_junction
+    if args.data is not None:
+        raise ValueError(
+            f"--data with --rsu-junction {spec}: a recording holds one RSU's frames; drop "
+            "--data to train live on the city, or pass one junction id"
+        )
+    if not spec or ("," not in spec and spec != "all"):
+        raise ValueError(
+            "--data is required to train on a recording; or pass --rsu-junction all (or a "
+            "comma list) to train live on a city of RSUs"
+        )
+    if args.algo != "hppo":
+        raise ValueError(f"--algo {args.algo} with --rsu-junction {spec}: a city trains hppo")
+    rsus = check_net_rsus(args.net, spec)
+    if args.episodes < len(rsus):
+        raise ValueError(
+            f"--episodes {args.episodes} with {len(rsus)} RSUs: a city period gives one episode "
+            f"per RSU; pass --episodes >= {len(rsus)}"
+        )
+    from racooper_sumo.city import train_city
+
+    print(
+        f"training HPPO for {args.episodes} episodes live on {len(rsus)} RSUs of {args.net} "
+        f"({', '.join(rsus)}; one set of weights; {config.channel.bandwidth_hz / 1e6:g} MHz, "
+        f"reward {config.reward.kind}), validating on {args.val_periods} city periods every "
+        f"{args.val_every} episodes"
+    )
+    agent = train_city(
+        config,
+        args.net,
+        spec,
+        args.episodes,
+        out,
+        log_dir,
+        val_periods=args.val_periods,
+        val_every=args.val_every,
+        hppo=hppo,
+        resume=args.resume,
+        detector_path=args.weights,
+    )
+    print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
+    return 0
+
+
 def add_parser(commands: argparse._SubParsersAction) -> None:
     """Add ``train`` to the subcommands."""
-    train = commands.add_parser("train", help="train the RACooper (HPPO) policy on a recording")
-    add_sim_arguments(train)
-    train.add_argument("--data", type=Path, required=True, help="recording / V2X-Sim root")
+    train = commands.add_parser(
+        "train", help="train the RACooper (HPPO) policy on a recording, or live on a city"
+    )
+    add_sim_arguments(train, many_rsus=True)
+    train.add_argument(
+        "--data",
+        type=Path,
+        help="recording / V2X-Sim root (required, unless --rsu-junction names a city)",
+    )
     train.add_argument(
         "--episodes", type=positive_int, default=20000, help="training episodes (20000)"
     )
-    train.add_argument("--envs", type=positive_int, default=10, help="batched envs (10)")
+    train.add_argument(
+        "--envs", type=positive_int, default=10, help="batched envs (10; a city: one per RSU)"
+    )
+    train.add_argument(
+        "--val-periods",
+        type=positive_int,
+        default=5,
+        help="a city: validation city periods of the first validation seed (5)",
+    )
     train.add_argument(
         "--algo", choices=("hppo", "flat_ppo"), default="hppo", help="learner (default hppo)"
     )

@@ -19,6 +19,12 @@ advantage normalisation, clipped surrogate (Eq. 22), unclipped MSE critic loss (
 separate Adam and a separate gradient-norm clip for each actor and each critic (one backward
 pass serves both: their parameters are disjoint), joint entropy bonus.
 
+A vector env may also report ``infos["waiting"]`` (bool [N]): rows whose sub-environment made
+no real step (in a city, an RSU whose period ended before the others' waits for the next one;
+`city.CityVectorEnv`). Their action was ignored and their reward is 0; they count no step and
+no episode, and their transitions are left out of both updates. A waiting row follows an
+episode end, so the advantages of real steps never flow through it.
+
 Randomness: the agent's one ``torch.Generator`` draws every action and minibatch permutation;
 the global torch and numpy RNGs are never read. Vector-environment resets are seeded from
 (seed, number of resets so far).
@@ -173,6 +179,8 @@ class Rollout(NamedTuple):
     rewards: np.ndarray
     terminated: np.ndarray
     dones: np.ndarray
+    waiting: np.ndarray
+    """The row made no real step (``infos["waiting"]``): left out of the updates."""
 
     @classmethod
     def allocate(cls, capacity: int, num_envs: int, agent: HPPOAgent) -> Rollout:
@@ -187,6 +195,7 @@ class Rollout(NamedTuple):
             torch.zeros(links, dtype=torch.int64),
             *values,
             np.zeros(shape),
+            np.zeros(shape, dtype=bool),
             np.zeros(shape, dtype=bool),
             np.zeros(shape, dtype=bool),
         )
@@ -285,6 +294,8 @@ def train_hppo(
             buf.rewards[step] = np.reshape(rewards, num_envs)
             buf.terminated[step] = np.reshape(terminated, num_envs)
             truncated = np.array(truncated, dtype=bool).reshape(num_envs)
+            waiting = buf.waiting[step]
+            waiting[:] = np.reshape(infos.get("waiting", False), -1)
             dones = buf.dones[step]
             np.logical_or(buf.terminated[step], truncated, out=dones)
 
@@ -301,7 +312,7 @@ def train_hppo(
                     buf.boot_power[step, cut] = power_level.value(last_s_p)
 
             flight.episode_return += buf.rewards[step]
-            flight.episode_length += 1
+            flight.episode_length += ~waiting
             accumulate_reward_terms(flight.reward_terms, infos, dones)
             for i in np.flatnonzero(dones):
                 record = EpisodeRecord(
@@ -318,7 +329,7 @@ def train_hppo(
                 flight.episode_return[i] = 0.0
                 flight.episode_length[i] = 0
                 flight.reward_terms[i] = {}
-            agent.env_steps += num_envs
+            agent.env_steps += num_envs - int(waiting.sum())
             step += 1
 
         # Episodes still running at the cut continue next rollout: bootstrap them here.
@@ -335,14 +346,15 @@ def train_hppo(
         adv_power, ret_power = level_gae(batch, batch.value_power, batch.boot_power, cut_power, cfg)
 
         # 3. RB level update on its own transitions (s_eta, a_eta).
+        real = torch.from_numpy(~batch.waiting.reshape(-1))
         rb_stats = ppo_update(
             rb_level,
-            states=batch.s_eta.flatten(0, 1),
-            actions=batch.rb.flatten(0, 1),
-            old_log_probs=batch.logp_rb.flatten(),
-            advantages=adv_rb.flatten(),
-            returns=ret_rb.flatten(),
-            old_values=batch.value_rb.flatten(),
+            states=batch.s_eta.flatten(0, 1)[real],
+            actions=batch.rb.flatten(0, 1)[real],
+            old_log_probs=batch.logp_rb.flatten()[real],
+            advantages=adv_rb.flatten()[real],
+            returns=ret_rb.flatten()[real],
+            old_values=batch.value_rb.flatten()[real],
             cfg=cfg,
             generator=gen,
         )
@@ -350,12 +362,12 @@ def train_hppo(
         # 4. Power level update on its own transitions (s_p, a_p), independently.
         power_stats = ppo_update(
             power_level,
-            states=batch.s_p.flatten(0, 1),
-            actions=batch.power.flatten(0, 1),
-            old_log_probs=batch.logp_power.flatten(),
-            advantages=adv_power.flatten(),
-            returns=ret_power.flatten(),
-            old_values=batch.value_power.flatten(),
+            states=batch.s_p.flatten(0, 1)[real],
+            actions=batch.power.flatten(0, 1)[real],
+            old_log_probs=batch.logp_power.flatten()[real],
+            advantages=adv_power.flatten()[real],
+            returns=ret_power.flatten()[real],
+            old_values=batch.value_power.flatten()[real],
             cfg=cfg,
             generator=gen,
         )

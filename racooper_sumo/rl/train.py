@@ -17,6 +17,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -86,21 +87,68 @@ def train_racooper(
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
     ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`)."""
-    from torch.utils.tensorboard import SummaryWriter
-
-    state_path = log_dir / "training_state.pt"
-    if resume and not state_path.is_file():
-        raise ValueError(
-            f"--resume: no training state {state_path} to continue; run without --resume to "
-            "start fresh, or pass the --log-dir of the run to continue"
-        )
-    log_dir.mkdir(parents=True, exist_ok=True)
+    check_resume(log_dir, resume)
     train_env = BatchedRACooperEnv(
         num_envs, config, source=data, detector_path=detector_path, indices=train_indices
     )
     val_env = BatchedRACooperEnv(
         len(val_indices), config, source=data, detector=train_env.detector, indices=val_indices
     )
+    try:
+        return train_loop(
+            config,
+            train_env,
+            val_env,
+            len(val_indices),
+            episodes,
+            out,
+            log_dir,
+            val_every=val_every,
+            hppo=hppo,
+            resume=resume,
+            log=log,
+        )
+    finally:
+        train_env.close()
+        val_env.close()
+
+
+def check_resume(log_dir: Path, resume: bool) -> None:
+    """Refuse ``--resume`` where ``log_dir`` holds no training state to continue."""
+    if resume and not (log_dir / "training_state.pt").is_file():
+        raise ValueError(
+            f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
+            "without --resume to start fresh, or pass the --log-dir of the run to continue"
+        )
+
+
+def train_loop(
+    config: SimConfig,
+    train_env: Any,
+    val_env: Any,
+    val_episodes: int,
+    episodes: int,
+    out: Path,
+    log_dir: Path,
+    val_every: int = 100,
+    hppo: HPPOConfig | None = None,
+    resume: bool = False,
+    log: Callable[[str], None] = print,
+    before_validation: Callable[[], None] | None = None,
+    after_validation: Callable[[], None] | None = None,
+    val_seed: int = 1,
+) -> HPPOAgent:
+    """HPPO on the vector env ``train_env``, validated every ``val_every`` episodes on
+    ``val_episodes`` greedy episodes of ``val_env`` (Random's return on the same as the
+    reference). ``before_validation`` and ``after_validation`` run around each validation (a
+    city closes the one SUMO there and starts the other: libsumo holds one simulation per
+    process; the next block restarts the training city from its seed). Every
+    validation resets ``val_env`` with ``val_seed``."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    state_path = log_dir / "training_state.pt"
+    check_resume(log_dir, resume)
+    log_dir.mkdir(parents=True, exist_ok=True)
     if resume:
         agent = HPPOAgent.load_training_state(state_path)
         log(f"resumed at episode {agent.episodes_done}")
@@ -120,7 +168,15 @@ def train_racooper(
     def random_policy(obs: np.ndarray) -> np.ndarray:
         return rng.integers(0, space.nvec, size=(len(obs), len(space.nvec)))
 
-    random_return = validation_return(val_env, random_policy, len(val_indices), seed=1)
+    def validate(policy: Callable[[np.ndarray], np.ndarray]) -> float:
+        if before_validation is not None:
+            before_validation()
+        value = validation_return(val_env, policy, val_episodes, seed=val_seed)
+        if after_validation is not None:
+            after_validation()
+        return value
+
+    random_return = validate(random_policy)
     started = time.perf_counter()
     first_episode = target = agent.episodes_done
     while target < episodes:
@@ -133,9 +189,7 @@ def train_racooper(
             _append_csv(log_dir / "updates.csv", row)
             for key, value in stats.as_dict().items():
                 writer.add_scalar(f"train/{key}", value, stats.episodes)
-        val = validation_return(
-            val_env, lambda obs: agent.act(obs, greedy=True), len(val_indices), seed=1
-        )
+        val = validate(lambda obs: agent.act(obs, greedy=True))
         elapsed = time.perf_counter() - started
         _append_csv(
             log_dir / "validation.csv",
@@ -156,6 +210,4 @@ def train_racooper(
             f"{(agent.episodes_done - first_episode) / max(elapsed, 1e-9) * 3600:,.0f} episodes/h"
         )
     writer.close()
-    train_env.close()
-    val_env.close()
     return agent
