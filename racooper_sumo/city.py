@@ -19,8 +19,9 @@ handed over into the RSU before this period).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -39,7 +40,7 @@ from racooper_sumo.rl.city_evaluate import CROSS_STREAM, _interference_of, rsu_s
 from racooper_sumo.rl.env import OBS_BOUND, VALUE_SCALE
 from racooper_sumo.rl.evaluate import _streams
 from racooper_sumo.rl.period import CollaborativePeriods, observation
-from racooper_sumo.scenario import ALL_RSU_JUNCTIONS, rsu_junction_ids
+from racooper_sumo.scenario import ALL_RSU_JUNCTIONS, load_scenario, rsu_junction_ids
 
 
 class CityParallelEnv(ParallelEnv):
@@ -356,3 +357,66 @@ def train_city(
     finally:
         train_env.close()
         val_env.close()
+
+
+class HandoverCount(NamedTuple):
+    """Handovers of the connected vehicles of a city over a stretch of simulated time."""
+
+    minutes: float
+    """Simulated minutes counted (after the warm-up)."""
+    handovers: int
+    """Connected vehicles handed over from one RSU to another."""
+    vehicle_minutes: float
+    """Connected vehicles present, summed over the periods, in minutes."""
+
+    @property
+    def per_minute(self) -> float:
+        """Handovers per simulated minute in the whole city."""
+        return self.handovers / self.minutes
+
+    @property
+    def per_vehicle_minute(self) -> float:
+        """Handovers per connected vehicle and minute."""
+        return self.handovers / self.vehicle_minutes if self.vehicle_minutes else float("nan")
+
+
+def count_handovers(
+    config: SimConfig, net: str | Path, rsu_junction: str, minutes: float, seed: int
+) -> HandoverCount:
+    """Run SUMO alone (no perception) for ``minutes`` simulated minutes after the warm-up and
+    associate every vehicle once a period, as `live.CityScenes` does, counting the connected
+    vehicles' handovers. The traffic is that of ``run --rsu-junction ... --seed seed``: the
+    same SUMO seed and the same connected vehicles."""
+    from racooper_sumo.mobility import CavSlots, SumoMobility
+    from racooper_sumo.phy.association import Association
+
+    junctions = rsu_junction_ids(Path(net), rsu_junction)
+    sumo_seed = int(_streams(seed).sumo.generate_state(1)[0] % (2**31 - 1))
+    traffic = dataclasses.replace(config.traffic, rsu_junction=junctions[0])
+    period_s = config.timing.period_s
+    periods = round(minutes * 60.0 / period_s)
+    if periods < 1:
+        raise ValueError(f"minutes={minutes!r}: count at least one period ({period_s:g} s)")
+    rsu_xy = np.array([load_scenario(net, rsu_junction=j).rsu_xy_m for j in junctions])
+    association = Association(
+        rsu_xy,
+        config.traffic.handover_margin_db,
+        config.channel.rsu_height_m,
+        config.channel.vehicle_height_m,
+    )
+    slots = CavSlots.for_traffic(traffic, config.channel.num_links, sumo_seed)
+    mobility = SumoMobility(net, traffic, period_s, seed=sumo_seed).start()
+    handovers, present = 0, 0
+    try:
+        for step in range(periods + 1):
+            snapshot = mobility.advance(0.0 if step == 0 else period_s)
+            connected = slots.connected(snapshot)
+            _, into = association.update(
+                snapshot.ids, snapshot.x_m, snapshot.y_m, counted=connected
+            )
+            if step:  # the first association is every vehicle's join, not a handover
+                handovers += int(into.sum())
+                present += int(connected.sum())
+    finally:
+        mobility.close()
+    return HandoverCount(periods * period_s / 60.0, handovers, present * period_s / 60.0)

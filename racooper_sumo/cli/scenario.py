@@ -1,4 +1,5 @@
-"""``scenario info`` and ``scenario build``: inspect or rebuild a SUMO net."""
+"""``scenario info`` and ``scenario build``: inspect or rebuild a SUMO net; ``scenario handovers``:
+the handovers per minute of a city of RSUs against the vehicles' speed (SUMO alone)."""
 
 from __future__ import annotations
 
@@ -51,6 +52,73 @@ def _cmd_scenario_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_scenario_handovers(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from racooper_sumo.city import count_handovers
+    from racooper_sumo.cli.arguments import check_net_rsus, sim_config
+    from racooper_sumo.config import with_overrides
+    from racooper_sumo.io import write_csv_atomic
+
+    config = sim_config(args)
+    spec = config.traffic.rsu_junction or "all"
+    rsus = check_net_rsus(args.net, spec)
+    if args.speeds is None:
+        speeds = [args.speed] if args.speed is not None else [10.0, 25.0, 40.0]
+    else:
+        speeds = _numbers(args.speeds, "--speeds", float)
+    if args.seeds is None:
+        seeds = [args.seed] if args.seed is not None else [0, 1, 2]
+    else:
+        seeds = _numbers(args.seeds, "--seeds", int)
+    if any(v <= 0 for v in speeds) or any(s < 0 for s in seeds):
+        raise ValueError("--speeds must be > 0 km/h and --seeds whole numbers >= 0")
+    if not args.minutes > 0:
+        raise ValueError(f"--minutes {args.minutes:g}: must be > 0 simulated minutes")
+    if args.out is not None:
+        check_output_file(args.out, "--out")
+    rows = []
+    for speed in speeds:
+        point = with_overrides(config, {"traffic": {"max_speed_kmh": speed}})
+        for seed in seeds:
+            count = count_handovers(point, args.net, spec, args.minutes, seed)
+            rows.append(
+                {
+                    "speed_kmh": speed,
+                    "seed": seed,
+                    "minutes": count.minutes,
+                    "handovers": count.handovers,
+                    "connected_vehicle_minutes": round(count.vehicle_minutes, 4),
+                    "per_minute": count.per_minute,
+                    "per_vehicle_minute": count.per_vehicle_minute,
+                }
+            )
+    table = pd.DataFrame(rows)
+    print(
+        f"handovers of the connected vehicles among {len(rsus)} RSUs ({', '.join(rsus)}), "
+        f"margin {config.traffic.handover_margin_db:g} dB, {args.minutes:g} simulated minutes "
+        f"after the warm-up, seeds {', '.join(map(str, seeds))}"
+    )
+    means = table.groupby("speed_kmh")[["per_minute", "per_vehicle_minute"]].mean()
+    print("speed [km/h]  handovers/min  per connected vehicle and min")
+    for speed, row in means.iterrows():
+        print(f"{speed:>12g}  {row.per_minute:>13.2f}  {row.per_vehicle_minute:>29.3f}")
+    if args.out is not None:
+        write_csv_atomic(table, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _numbers(text: str, name: str, kind):
+    try:
+        values = [kind(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"{name} {text}: expected a comma list of numbers, e.g. 10,25") from None
+    if not values:
+        raise ValueError(f"{name} {text}: expected a comma list of numbers, e.g. 10,25")
+    return values
+
+
 def add_parser(commands: argparse._SubParsersAction) -> None:
     """Add ``scenario info`` and ``scenario build`` to the subcommands."""
     scenario = commands.add_parser("scenario", help="inspect or rebuild a SUMO scenario")
@@ -71,3 +139,19 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         help="output .net.xml (default build/<sources folder>.net.xml, never the sources)",
     )
     build.set_defaults(func=_cmd_scenario_build)
+    from racooper_sumo.cli.arguments import add_sim_arguments, finite_float
+
+    handovers = scenario_commands.add_parser(
+        "handovers",
+        help="handovers per minute of a city of RSUs against speed (SUMO and association alone)",
+    )
+    add_sim_arguments(handovers, many_rsus=True)
+    handovers.add_argument(
+        "--speeds", help="maximum speeds [km/h], a comma list (default --speed, else 10,25,40)"
+    )
+    handovers.add_argument("--seeds", help="seeds, a comma list (default --seed, else 0,1,2)")
+    handovers.add_argument(
+        "--minutes", type=finite_float, default=5.0, help="simulated minutes per run (5)"
+    )
+    handovers.add_argument("--out", type=Path, help="CSV of every (speed, seed)")
+    handovers.set_defaults(func=_cmd_scenario_handovers)
