@@ -197,9 +197,28 @@ def run_point(
         indices = split_frames(scenes.dataset, data.split, data.val_frames, data.test_frames)
         indices = indices[: data.frames] if data.frames else indices
         result = run_frames(config, scenes, indices, chosen, detector, extra_allocators=learned)
-    else:
-        result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
+        return summarize(result).to_dict("records")
+    junctions = city_junctions(net, config.traffic.rsu_junction)
+    if len(junctions) > 1:
+        from racooper_sumo.rl.city_evaluate import run_city_episodes, summarize_city
+
+        city = run_city_episodes(
+            config, net, junctions, chosen, episodes, detector, extra_allocators=learned
+        )
+        return summarize_city(city).to_dict("records")
+    result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
     return summarize(result).to_dict("records")
+
+
+def city_junctions(net: str | Path, rsu_junction: str) -> tuple[str, ...]:
+    """The RSU junctions of ``traffic.rsu_junction`` when it names a city (``all`` on a net of
+    several crossings, or a comma list), else ``()``: the single-RSU run."""
+    if rsu_junction != "all" and "," not in rsu_junction:
+        return ()
+    from racooper_sumo.scenario import rsu_junction_ids
+
+    junctions = rsu_junction_ids(Path(net), rsu_junction)
+    return junctions if len(junctions) > 1 else ()
 
 
 def on_data(experiment: Experiment, data: DataFrames) -> Experiment:
@@ -310,7 +329,10 @@ def run_sweep(
     method (each method's streams are keyed by its name, not by the others). With
     ``data``, on its frames (``experiment`` as `on_data` names it). ``base_overrides`` (a
     ``--config`` file's) apply under every point's own; ``<name>_config.json`` keeps them, so
-    a sweep resumes only under the same ones. ``backend="ray"`` starts a local Ray with
+    a sweep resumes only under the same ones. A point whose ``traffic.rsu_junction`` names a
+    city (`city_junctions`) runs every method at every RSU on one SUMO run: the ``city`` rows
+    (AP over every RSU's frames) go to the CSV, every RSU's rows to ``<name>_rsu.csv``
+    (column ``rsu``). ``backend="ray"`` starts a local Ray with
     ``workers`` CPUs, or joins the cluster at ``ray_address`` (``ray.init(address=...)``: a
     head's ``HOST:PORT``, or ``auto``) and takes as many of its CPUs as it offers."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -335,9 +357,13 @@ def run_sweep(
         on_point(f"{experiment.name}: every point and method already in {path}")
         return path
     header = _columns(path)
+    rsu_path = out_dir / f"{experiment.name}_rsu.csv"
 
     def record(point: Point, seed: int, rows: list[dict]) -> None:
         nonlocal header
+        if rows and "rsu" in rows[0]:  # a city: its rows per RSU beside, the city rows here
+            _append_rows(rsu_path, [{"x": point.x, "seed": seed, **row} for row in rows])
+            rows = [{k: v for k, v in r.items() if k != "rsu"} for r in rows if r["rsu"] == "city"]
         tagged = [{"x": point.x, "seed": seed, **row} for row in rows]
         if header is None:
             header = list(tagged[0])

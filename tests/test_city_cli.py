@@ -76,3 +76,39 @@ def test_a_bad_reuse_factor_is_refused_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "channel.reuse_factor=0 must be a whole number >= 1" in err[0]
     assert not out.exists()
+
+
+def test_a_sweep_over_a_city_keeps_the_city_rows_and_every_rsus_beside(tmp_path):
+    config = tmp_path / "city.toml"
+    config.write_text(
+        "[traffic]\nwarmup_s = 60.0\n[timing]\nperiod_ms = 50\n[perception]\n"
+        "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
+    )
+    common = ["--net", str(GRID_NET), "--rsu-junction", "N,NE", "--config", str(config)]
+    sweep = tmp_path / "sweep"
+    argv = ["experiment", "ap", *common, "--seeds", "1", "--first-seed", "4", "--episodes", "1"]
+    argv += ["--methods", "max_rate,random", "--reference", "max_rate", "--workers", "1"]
+    assert main([*argv, "--out", str(sweep)]) == 0
+    city = pd.read_csv(sweep / "ap.csv")
+    rsus = pd.read_csv(sweep / "ap_rsu.csv")
+    assert "rsu" not in city and city[["seed", "method"]].values.tolist() == [
+        [4, "max_rate"],
+        [4, "random"],
+    ]
+    assert rsus["rsu"].tolist() == ["N", "N", "NE", "NE", "city", "city"]
+    # The sweep's city rows are `run`'s city rows of the same seed and configuration.
+    run_out = tmp_path / "run"
+    run_argv = ["run", *common, "--seed", "4", "--episodes", "1", "--methods", "max_rate,random"]
+    assert main([*run_argv, "--out", str(run_out)]) == 0
+    summary = pd.read_csv(run_out / "summary.csv")
+    ran = summary[summary["rsu"] == "city"].set_index("method")
+    for column in ("ap50", "ap70", "sum_rate_mbps"):
+        assert city.set_index("method")[column].to_dict() == ran[column].to_dict()
+
+
+def test_a_city_sweep_on_recorded_frames_is_refused_in_one_line(tmp_path, capsys):
+    argv = ["experiment", "ap", "--net", str(GRID_NET), "--rsu-junction", "all"]
+    assert main([*argv, "--data", str(tmp_path), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "a city runs the live sweeps" in err[0]
+    assert not (tmp_path / "x").exists()

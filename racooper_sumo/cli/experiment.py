@@ -20,9 +20,25 @@ from racooper_sumo.config import config_overrides, load_config, with_overrides
 from racooper_sumo.protocol import MAP_SEEDS
 from racooper_sumo.scenario import BUNDLED_NET
 
+CITY_SWEEPS = ("ap", "bandwidth", "period", "density", "speed", "fading", "low_bandwidth")
+"""The sweeps that run a city (``--rsu-junction all`` or a list) on its live SUMO run."""
+
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
-    check_net(args.net, args.rsu_junction)
+    spec = args.rsu_junction or ""
+    if spec == "all" or "," in spec:
+        from racooper_sumo.cli.arguments import check_net_rsus
+
+        if args.name not in CITY_SWEEPS or args.data is not None:
+            raise UsageError(
+                f"--rsu-junction {spec}: a city runs the live sweeps ({', '.join(CITY_SWEEPS)}), "
+                "not experiment "
+                + (f"{args.name}" if args.data is None else "--data")
+                + "; pass one junction id"
+            )
+        check_net_rsus(args.net, spec)
+    else:
+        check_net(args.net, args.rsu_junction)
     if args.name == "report":
         return _run_experiment(args)
     with OutputFolder(args.out):
@@ -317,7 +333,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
     )
     experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
-    add_rsu_junction(experiment)
+    add_rsu_junction(experiment, many=True)
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=positive_int, help="seeds per point (default 3)")
     experiment.add_argument(
