@@ -99,6 +99,9 @@ CASES = [
     (["train", "--data", "{tmp}", "--resume", "--log-dir", "{tmp}/nolog"], "--resume"),
     (["train", "--data", "{tmp}", "--episodes", "1"], "--episodes 1"),
     (["train", "--data", "{tmp}", "--algo", "flat_ppo", "--resume"], "--resume"),
+    (["train", "--episodes", "5", "--log-dir", "{out}"], "--data is required to train on a"),
+    (["train", "--data", "{tmp}", "--rsu-junction", "all", "--log-dir", "{out}"], "drop --data"),
+    (["experiment", "convergence", "--weights", "{random}"], "runs no detector; drop --weights"),
     (["perception", "train", "--data", "{tmp}", "--resume", "--out", "{out}/d.pt"], "--resume"),
 ]
 

@@ -52,6 +52,11 @@ def _run_experiment(args: argparse.Namespace) -> int:
     out = args.out
     resolve_data_arguments(args)
     data = _experiment_data(args)
+    if args.name in ("convergence", "report") and args.weights is not None:
+        raise UsageError(
+            f"--weights {args.weights}: experiment {args.name} reads what earlier runs wrote and "
+            "runs no detector; drop --weights"
+        )
     if args.name == "convergence":
         logs = args.log_dir or [Path("runs/hppo")]
         png = ex.plot_convergence([d / "validation.csv" for d in logs], out)
