@@ -213,9 +213,10 @@ def run_point(
 def city_junctions(net: str | Path, rsu_junction: str) -> tuple[str, ...]:
     """The RSU junctions of ``traffic.rsu_junction`` when it names a city (``all`` on a net of
     several crossings, or a comma list), else ``()``: the single-RSU run."""
-    if rsu_junction != "all" and "," not in rsu_junction:
+    from racooper_sumo.scenario import names_city, rsu_junction_ids
+
+    if not names_city(rsu_junction):
         return ()
-    from racooper_sumo.scenario import rsu_junction_ids
 
     junctions = rsu_junction_ids(Path(net), rsu_junction)
     return junctions if len(junctions) > 1 else ()

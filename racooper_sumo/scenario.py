@@ -104,6 +104,12 @@ ALL_RSU_JUNCTIONS = "all"
 """``--rsu-junction`` / ``traffic.rsu_junction`` value for an RSU at every crossing."""
 
 
+def names_city(rsu_junction: str | None) -> bool:
+    """Whether an ``--rsu-junction`` value names a city of RSUs (``all`` or a comma list)
+    rather than one junction id; `rsu_junction_ids` gives its junctions."""
+    return bool(rsu_junction) and (rsu_junction == ALL_RSU_JUNCTIONS or "," in rsu_junction)
+
+
 @dataclass(frozen=True)
 class ScenarioInfo:
     """What the rest of the simulator needs to know about a scenario.
@@ -226,7 +232,7 @@ def _rsu_junction(net, net_path: Path, junction_id: str | None = None):
         raise ScenarioError(f"SUMO net {net_path}: no junction has incoming edges")
     if not junction_id:
         return candidates[0]
-    if junction_id == ALL_RSU_JUNCTIONS or "," in junction_id:
+    if names_city(junction_id):
         raise ScenarioError(
             f"--rsu-junction {junction_id}: this command runs one RSU; pass one junction id "
             f"(see `racooper-sumo scenario info --net {net_path}`), or run many RSUs with "

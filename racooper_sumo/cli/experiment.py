@@ -25,8 +25,10 @@ CITY_SWEEPS = ("ap", "bandwidth", "period", "density", "speed", "fading", "low_b
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
-    spec = args.rsu_junction or ""
-    if spec == "all" or "," in spec:
+    from racooper_sumo.scenario import names_city
+
+    spec = args.rsu_junction
+    if names_city(spec):
         from racooper_sumo.cli.arguments import check_net_rsus
 
         if args.name not in CITY_SWEEPS or args.data is not None:

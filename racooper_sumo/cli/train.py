@@ -56,17 +56,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
         )
     if args.algo == "flat_ppo" and args.resume:
         raise ValueError("--resume: flat PPO training cannot resume; drop --resume")
-    if args.resume and not (log_dir / "training_state.pt").is_file():
-        raise ValueError(
-            f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
-            "without --resume to start fresh, or pass the --log-dir of the run to continue"
-        )
+    from racooper_sumo.rl.train import check_resume
+    from racooper_sumo.scenario import names_city
+
+    check_resume(log_dir, args.resume)
     check_output_file(out, "--out")
-    if (
-        args.data is None
-        or "," in (config.traffic.rsu_junction or "")
-        or (config.traffic.rsu_junction == "all")
-    ):
+    if args.data is None or names_city(config.traffic.rsu_junction):
         return _train_city(args, config, hppo, out, log_dir)
     if not args.data.is_dir():
         raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
@@ -117,6 +112,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
     """HPPO live on the city of ``--rsu-junction`` (`city.train_city`)."""
     from racooper_sumo.cli.arguments import check_net_rsus
+    from racooper_sumo.scenario import names_city
 
     spec = config.traffic.rsu_junction
     if args.data is not None:
@@ -124,7 +120,7 @@ def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
             f"--data with --rsu-junction {spec}: a recording holds one RSU's frames; drop "
             "--data to train live on the city, or pass one junction id"
         )
-    if not spec or ("," not in spec and spec != "all"):
+    if not names_city(spec):
         raise ValueError(
             "--data is required to train on a recording; or pass --rsu-junction all (or a "
             "comma list) to train live on a city of RSUs"

@@ -347,14 +347,19 @@ def train_hppo(
 
         # 3. RB level update on its own transitions (s_eta, a_eta).
         real = torch.from_numpy(~batch.waiting.reshape(-1))
+
+        def rows(t: torch.Tensor, real: torch.Tensor = real) -> torch.Tensor:
+            """[T, N, ...] -> the real steps' rows, [steps, ...] (waiting rows left out)."""
+            return t.flatten(0, 1)[real]
+
         rb_stats = ppo_update(
             rb_level,
-            states=batch.s_eta.flatten(0, 1)[real],
-            actions=batch.rb.flatten(0, 1)[real],
-            old_log_probs=batch.logp_rb.flatten()[real],
-            advantages=adv_rb.flatten()[real],
-            returns=ret_rb.flatten()[real],
-            old_values=batch.value_rb.flatten()[real],
+            states=rows(batch.s_eta),
+            actions=rows(batch.rb),
+            old_log_probs=rows(batch.logp_rb),
+            advantages=rows(adv_rb),
+            returns=rows(ret_rb),
+            old_values=rows(batch.value_rb),
             cfg=cfg,
             generator=gen,
         )
@@ -362,12 +367,12 @@ def train_hppo(
         # 4. Power level update on its own transitions (s_p, a_p), independently.
         power_stats = ppo_update(
             power_level,
-            states=batch.s_p.flatten(0, 1)[real],
-            actions=batch.power.flatten(0, 1)[real],
-            old_log_probs=batch.logp_power.flatten()[real],
-            advantages=adv_power.flatten()[real],
-            returns=ret_power.flatten()[real],
-            old_values=batch.value_power.flatten()[real],
+            states=rows(batch.s_p),
+            actions=rows(batch.power),
+            old_log_probs=rows(batch.logp_power),
+            advantages=rows(adv_power),
+            returns=rows(ret_power),
+            old_values=rows(batch.value_power),
             cfg=cfg,
             generator=gen,
         )
