@@ -102,6 +102,8 @@ CASES = [
     (["train", "--episodes", "5", "--log-dir", "{out}"], "--data is required to train on a"),
     (["train", "--data", "{tmp}", "--rsu-junction", "all", "--log-dir", "{out}"], "drop --data"),
     (["experiment", "convergence", "--weights", "{random}"], "runs no detector; drop --weights"),
+    (["scenario", "handovers", "--speeds", "10,nan"], "--speeds must be finite and > 0 km/h"),
+    (["scenario", "handovers", "--minutes", "-1"], "--minutes -1: must be > 0"),
     (["perception", "train", "--data", "{tmp}", "--resume", "--out", "{out}/d.pt"], "--resume"),
 ]
 

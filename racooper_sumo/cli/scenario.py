@@ -71,8 +71,8 @@ def _cmd_scenario_handovers(args: argparse.Namespace) -> int:
         seeds = [args.seed] if args.seed is not None else [0, 1, 2]
     else:
         seeds = _numbers(args.seeds, "--seeds", int)
-    if any(v <= 0 for v in speeds) or any(s < 0 for s in seeds):
-        raise ValueError("--speeds must be > 0 km/h and --seeds whole numbers >= 0")
+    if not all(0 < v < float("inf") for v in speeds) or any(s < 0 for s in seeds):
+        raise ValueError("--speeds must be finite and > 0 km/h, --seeds whole numbers >= 0")
     if not args.minutes > 0:
         raise ValueError(f"--minutes {args.minutes:g}: must be > 0 simulated minutes")
     if args.out is not None:
