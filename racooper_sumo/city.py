@@ -31,6 +31,7 @@ from pettingzoo import ParallelEnv
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.live import CityScenes
+from racooper_sumo.mobility import sumo_seed_of
 from racooper_sumo.perception.detector import EncodedBatch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.phy.interference import CrossChannels, reuse_bands
@@ -98,7 +99,7 @@ class CityParallelEnv(ParallelEnv):
         config, num_rsus = self.config, len(self.possible_agents)
         timing = config.timing
         streams = _streams(seed)
-        sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
+        sumo_seed = sumo_seed_of(streams.sumo)
         self._channels = [
             V2IChannel(
                 config.channel,
@@ -391,7 +392,7 @@ def count_handovers(
     from racooper_sumo.phy.association import Association
 
     junctions = rsu_junction_ids(Path(net), rsu_junction)
-    sumo_seed = int(_streams(seed).sumo.generate_state(1)[0] % (2**31 - 1))
+    sumo_seed = sumo_seed_of(_streams(seed).sumo)
     traffic = dataclasses.replace(config.traffic, rsu_junction=junctions[0])
     period_s = config.timing.period_s
     periods = round(minutes * 60.0 / period_s)

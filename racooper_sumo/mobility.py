@@ -425,6 +425,13 @@ _active: SumoMobility | None = None
 """The SumoMobility whose simulation libsumo runs now (libsumo holds one per process)."""
 
 
+def sumo_seed_of(seed: int | np.random.SeedSequence) -> int:
+    """SUMO's ``--seed`` for a run seeded with ``seed`` (a whole number or a SeedSequence): the
+    sequence's first 32-bit word modulo 2^31 - 1 (SUMO takes a positive int)."""
+    sequence = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return int(sequence.generate_state(1)[0] % (2**31 - 1))
+
+
 class SumoMobility:
     """One SUMO simulation of the scenario, advanced one perception period per step.
 
@@ -462,12 +469,8 @@ class SumoMobility:
         self.period_s = float(period_s)
         self.step_s = step_ms / 1e3
         """SUMO's step length [s]: the period, or ``traffic.sumo_step_ms`` when set."""
-        if isinstance(seed, np.random.SeedSequence):
-            seed_sequence = seed
-        else:
-            seed_sequence = np.random.SeedSequence(seed)
         self.seed = seed
-        self.sumo_seed = int(seed_sequence.generate_state(1)[0] % (2**31 - 1))
+        self.sumo_seed = sumo_seed_of(seed)
         self.work_dir = Path(work_dir) if work_dir is not None else None
         self.warmup_steps = int(round(traffic.effective_warmup_s / self.step_s))
         self.routes_path: Path | None = None

@@ -148,6 +148,7 @@ def _scene_seed(
     bounds, then every condition of ``stage_conditions`` on the same perceived periods."""
     torch.set_num_threads(1)
     from racooper_sumo.live import LiveScenes
+    from racooper_sumo.mobility import sumo_seed_of
     from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.perception.metrics import ap_at
     from racooper_sumo.phy.channel import V2IChannel
@@ -161,7 +162,7 @@ def _scene_seed(
     base = dataclasses.replace(with_overrides(SimConfig(), overrides), seed=int(seed))
     detector = load_detector(detector_path, base.perception, base.features)
     streams = _streams(int(seed))
-    sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
+    sumo_seed = sumo_seed_of(streams.sumo)
     rows: list[pd.DataFrame] = []
     periods_ms = sorted({c.period_ms for c in stage_conditions} | {base.timing.period_ms})
     for period_ms in periods_ms:

@@ -17,6 +17,7 @@ from racooper_sumo.mobility import (
     VehicleSnapshot,
     heading_from_sumo_angle,
     select_cavs,
+    sumo_seed_of,
     write_routes,
 )
 from racooper_sumo.scenario import ScenarioError, load_scenario
@@ -338,3 +339,12 @@ def test_empty_network_and_seed_sequence(bundled_net):
         assert snap.num_vehicles == 0 and snap.x_m.shape == (0,) and snap.ids.shape == (0,)
         sel = select_cavs(snap, sim.rsu_xy_m, num_cavs=4, range_m=100.0)
         assert not sel.mask.any() and sel.indices.tolist() == [-1] * 4
+
+
+def test_sumo_seed_of_is_the_first_word_mod_2_31_minus_1():
+    """Every SUMO run's --seed: an int and the SeedSequence built from it give the same, SUMO's
+    positive int range, and the value the recordings' provenance lists (hand formula)."""
+    word = int(np.random.SeedSequence(7).generate_state(1, dtype=np.uint32)[0])
+    assert sumo_seed_of(7) == sumo_seed_of(np.random.SeedSequence(7)) == word % (2**31 - 1)
+    seeds = [sumo_seed_of(s) for s in range(200)]
+    assert all(0 <= s < 2**31 - 1 for s in seeds) and len(set(seeds)) == 200

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 import racooper_sumo
 from racooper_sumo.config import PerceptionConfig, SimConfig
-from racooper_sumo.mobility import CavSlots, SumoMobility
+from racooper_sumo.mobility import CavSlots, SumoMobility, sumo_seed_of
 from racooper_sumo.perception.bev import VoxelGrid, voxelize
 from racooper_sumo.perception.synthetic import (
     POINT_COLUMNS,
@@ -567,7 +567,7 @@ def record(
     num_scenes = -(-frames // scene_frames)
     scene_seqs = sumo_seq.spawn(num_scenes)
     # SUMO's --seed of each scene's run, as SumoMobility derives it from the scene's child.
-    sumo_seeds = [int(child.generate_state(1)[0] % (2**31 - 1)) for child in scene_seqs]
+    sumo_seeds = [sumo_seed_of(child) for child in scene_seqs]
     provenance = {
         "generator": "racooper-sumo",
         "version": racooper_sumo.__version__,

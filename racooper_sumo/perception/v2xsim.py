@@ -580,6 +580,8 @@ def recording_sumo_seeds(provenance: dict) -> list[int] | None:
     if "sumo_seed" in provenance:
         return [int(provenance["sumo_seed"])]
     if provenance.get("generator") == "racooper-sumo" and "seed" in provenance:
+        from racooper_sumo.mobility import sumo_seed_of
+
         sumo_seq = np.random.SeedSequence(int(provenance["seed"])).spawn(2)[0]
-        return [int(sumo_seq.generate_state(1)[0] % (2**31 - 1))]
+        return [sumo_seed_of(sumo_seq)]
     return None

@@ -29,6 +29,7 @@ import torch
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.live import CityScenes
+from racooper_sumo.mobility import sumo_seed_of
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.model import BevDetector
 from racooper_sumo.phy.channel import V2IChannel
@@ -97,7 +98,7 @@ def run_city_episodes(
     # One allocator per RSU and method: each keeps its own state and stream.
     allocators = [make_allocators(names, extra_allocators) for _ in junction_ids]
     streams = _streams(config.seed)
-    sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
+    sumo_seed = sumo_seed_of(streams.sumo)
     timing, channel_config = config.timing, config.channel
     channels = [
         V2IChannel(

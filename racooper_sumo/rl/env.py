@@ -125,6 +125,7 @@ class LiveFrames:
 
     def __init__(self, config: SimConfig, net_path: Path, detector, seed_seq) -> None:
         from racooper_sumo.live import LiveScenes
+        from racooper_sumo.mobility import sumo_seed_of
 
         sumo_seq, lidar_seq = seed_seq.spawn(2)
         self.config = config
@@ -132,7 +133,7 @@ class LiveFrames:
             config,
             net_path,
             detector,
-            int(sumo_seq.generate_state(1)[0] % (2**31 - 1)),
+            sumo_seed_of(sumo_seq),
             np.random.default_rng(lidar_seq),
         )
 

@@ -26,6 +26,7 @@ import torch
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.live import LiveScene, LiveScenes
+from racooper_sumo.mobility import sumo_seed_of
 from racooper_sumo.perception.detector import EncodedBatch
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
@@ -172,7 +173,7 @@ def run_episodes(
         raise ValueError(f"episodes={episodes} must be >= 1")
     allocators = make_allocators(methods, extra_allocators)
     streams = _streams(config.seed)
-    sumo_seed = int(streams.sumo.generate_state(1)[0] % (2**31 - 1))
+    sumo_seed = sumo_seed_of(streams.sumo)
     channel = V2IChannel(
         config.channel, config.timing.substep_s, np.random.default_rng(streams.channel)
     )
