@@ -196,7 +196,8 @@ class CityScenes:
     ``traffic.handover_margin_db``) and may hold a slot only there, so a CAV is served by one
     RSU at a time and leaves its slot when it hands over. The connected vehicles are the same
     for every RSU (one draw per vehicle id). With one RSU every vehicle is associated with it,
-    and the scenes are `LiveScenes`' own.
+    and the scenes are `LiveScenes`' own. ``detector`` None: `select` only (what `record`
+    scans itself), no `next`.
     """
 
     def __init__(
@@ -204,7 +205,7 @@ class CityScenes:
         config: SimConfig,
         net_path: str | Path,
         junction_ids: tuple[str, ...],
-        detector: BevDetector,
+        detector: BevDetector | None,
         sumo_seed: int,
         lidar_rngs: list[np.random.Generator],
     ) -> None:
@@ -237,18 +238,31 @@ class CityScenes:
         )
         self.rngs = lidar_rngs
 
-    def next(self, advance_s: float) -> CityScene:
-        """Advance SUMO by ``advance_s`` seconds; associate, select and perceive every RSU."""
+    def select(self, advance_s: float) -> tuple[VehicleSnapshot, list[CavSelection], np.ndarray]:
+        """Advance SUMO by ``advance_s`` seconds; associate every vehicle and fill each RSU's
+        CAV slots. Returns the snapshot, each RSU's selection and the handovers into each RSU."""
         snapshot = self.mobility.advance(advance_s)
         connected = self.slots[0].connected(snapshot)
         serving, handovers = self.association.update(
             snapshot.ids, snapshot.x_m, snapshot.y_m, counted=connected
         )
-        parts = []
-        for r, (sensors, slots) in enumerate(zip(self.sensors, self.slots, strict=True)):
-            eligible = serving == r if len(self.sensors) > 1 else None
-            selection = slots.update(snapshot, tuple(self.rsu_xy_m[r]), eligible)
-            parts.append(_scan(self.config, sensors, snapshot, selection, self.rngs[r]))
+        selections = [
+            slots.update(
+                snapshot, tuple(self.rsu_xy_m[r]), serving == r if len(self.slots) > 1 else None
+            )
+            for r, slots in enumerate(self.slots)
+        ]
+        return snapshot, selections, handovers
+
+    def next(self, advance_s: float) -> CityScene:
+        """Advance SUMO by ``advance_s`` seconds; associate, select and perceive every RSU."""
+        if self.detector is None:
+            raise RuntimeError("CityScenes without a detector: use select(), not next()")
+        snapshot, selections, handovers = self.select(advance_s)
+        parts = [
+            _scan(self.config, sensors, snapshot, selection, rng)
+            for sensors, selection, rng in zip(self.sensors, selections, self.rngs, strict=True)
+        ]
         return CityScene(_perceived(parts, self.detector, self.config), handovers)
 
     def close(self) -> None:

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -54,8 +55,8 @@ def test_run_on_the_grid_prints_rows_per_rsu_and_a_city_row(tmp_path):
         ),
         (["run", "--rsu-junction", "N,N"], "--rsu-junction N,N: junction N given twice"),
         (
-            ["record", "--frames", "1", "--rsu-junction", "all"],
-            "--rsu-junction all: this command runs one RSU",
+            ["record", "--frames", "1", "--rsu-junction", "N,nope"],
+            "--rsu-junction nope: no such junction with incoming edges",
         ),
     ],
 )
@@ -65,6 +66,52 @@ def test_a_bad_rsu_list_is_refused_in_one_line(argv, message, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("racooper-sumo: error: ") and message in err[0]
     assert not out.exists()
+
+
+def test_bench_refuses_a_city_in_one_line_and_points_to_bench_city(capsys):
+    assert main(["bench", "--net", str(GRID_NET), "--rsu-junction", "all"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--rsu-junction all: this command runs one RSU" in err[0]
+
+
+def test_record_of_a_city_writes_each_rsus_view_of_every_period_as_its_scene(tmp_path):
+    """Two RSUs, two periods: scenes scene_0000_rsu0 and scene_0000_rsu1 of two frames each,
+    agent 0 standing at its junction; no vehicle is a CAV of both RSUs in the same period
+    (it is associated with one); the provenance lists each scene's junction and SUMO seed;
+    and the recorded frames read back as single-RSU periods around their junction."""
+    from racooper_sumo.perception.v2xsim import V2XSimDataset, read_provenance
+    from racooper_sumo.recorded import cav_links
+    from racooper_sumo.scenario import load_scenario
+
+    config = tmp_path / "city.toml"
+    config.write_text(
+        "[traffic]\nwarmup_s = 60.0\n[perception]\ngrid_half_extent_m = 32.0\n"
+        "[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
+    )
+    out = tmp_path / "rec"
+    argv = ["record", "--net", str(GRID_NET), "--rsu-junction", "N,NE", "--frames", "2"]
+    assert main([*argv, "--config", str(config), "--seed", "3", "--out", str(out)]) == 0
+    dataset = V2XSimDataset(out, grid_half_extent_m=32.0)
+    assert [(s.name, s.num_frames) for s in dataset.scenes] == [
+        ("scene_0000_rsu0", 2),
+        ("scene_0000_rsu1", 2),
+    ]
+    provenance = read_provenance(out)
+    assert provenance["rsu_junctions"] == ["N", "NE"] and provenance["frames"] == 4
+    assert [s["rsu_junction"] for s in provenance["scenes"]] == ["N", "NE"]
+    assert len({s["sumo_seed"] for s in provenance["scenes"]}) == 1
+    for scene, junction in ((0, "N"), (1, "NE")):
+        rsu_xy = load_scenario(GRID_NET, rsu_junction=junction).rsu_xy_m
+        for frame in range(2):
+            info = dataset.frame_info(2 * scene + frame)
+            assert np.allclose(info.sensor_poses[0, :2], rsu_xy, atol=1e-3)
+            assert cav_links(dataset, 2 * scene + frame, 4, 20.0).rsu_xy_m == pytest.approx(rsu_xy)
+    for frame in range(2):
+        poses = [dataset.frame_info(2 * scene + frame) for scene in (0, 1)]
+        cavs = [p.sensor_poses[1:][p.present[1:], :2] for p in poses]
+        assert all(len(c) > 0 for c in cavs)
+        gaps = np.hypot(*(cavs[0][:, None, :] - cavs[1][None, :, :]).transpose(2, 0, 1))
+        assert gaps.min() > 0.5  # no vehicle in both RSUs' slots
 
 
 def test_a_bad_reuse_factor_is_refused_in_one_line(tmp_path, capsys):

@@ -6,7 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from racooper_sumo.cli.arguments import add_sim_arguments, check_net, positive_int, sim_config
+from racooper_sumo.cli.arguments import (
+    add_sim_arguments,
+    check_net,
+    check_net_rsus,
+    positive_int,
+    sim_config,
+)
 from racooper_sumo.cli.output import OutputFolder
 
 
@@ -14,9 +20,14 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from racooper_sumo.perception.recording import record
+    from racooper_sumo.scenario import names_city
 
     config = sim_config(args)
-    check_net(args.net, config.traffic.rsu_junction)
+    junctions: tuple[str, ...] = ()
+    if names_city(config.traffic.rsu_junction):
+        junctions = check_net_rsus(args.net, config.traffic.rsu_junction)
+    else:
+        check_net(args.net, config.traffic.rsu_junction)
     OutputFolder(args.out, lock=False).probe()
     if args.out.is_dir() and any(args.out.iterdir()):
         raise ValueError(f"--out {args.out}: exists and is not empty; pass a new folder")
@@ -33,8 +44,15 @@ def _cmd_record(args: argparse.Namespace) -> int:
             scene_frames=args.scene_frames,
             progress=progress,
             points=args.points,
+            rsu_junctions=junctions if len(junctions) > 1 else None,
         )
-    print(f"wrote {args.frames} frames to {out}")
+    if len(junctions) > 1:
+        print(
+            f"wrote {args.frames} periods x {len(junctions)} RSUs = "
+            f"{args.frames * len(junctions)} frames to {out}"
+        )
+    else:
+        print(f"wrote {args.frames} frames to {out}")
     return 0
 
 
@@ -43,8 +61,14 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     record = commands.add_parser(
         "record", help="record SUMO periods with synthetic LiDAR in the V2X-Sim 2.0 layout"
     )
-    add_sim_arguments(record)
-    record.add_argument("--frames", type=positive_int, required=True, help="frames to record")
+    add_sim_arguments(record, many_rsus=True)
+    record.add_argument(
+        "--frames",
+        type=positive_int,
+        required=True,
+        help="frames to record; with --rsu-junction all or a list, periods (each gives a "
+        "frame per RSU)",
+    )
     record.add_argument("--out", type=Path, required=True, help="new (or empty) output folder")
     record.add_argument(
         "--scene-frames", type=positive_int, default=100, help="frames per scene (default 100)"

@@ -11,7 +11,7 @@ import os
 import re
 import shutil
 import tempfile
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -97,6 +97,18 @@ class _FrameGroundTruth(NamedTuple):
     num_lidar_pts: NDArray[np.int64]  # [N]
 
 
+@dataclasses.dataclass
+class _OpenScene:
+    """What a scene being written keeps until it ends."""
+
+    record: dict[str, Any]
+    voxels: list[NDArray[np.uint8]] = dataclasses.field(default_factory=list)
+    """[A, bytes] packed voxels per frame so far."""
+    last_sample: dict[str, Any] | None = None
+    last_sample_data: dict[int, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    """The latest sample_data record of each agent, to chain the next one to."""
+
+
 class RecordingWriter:
     """Stream frames into a V2X-Sim layout under ``out_dir`` (which must be empty or absent).
 
@@ -104,11 +116,13 @@ class RecordingWriter:
     occupancy the reader would get from the clouds, bit for bit: the points and poses are taken
     as they read back), writes its ``.pcd.bin`` files at once where ``points``, and keeps only its
     table rows (poses, boxes as arrays) and packed voxels; a scene's voxels are written to
-    ``voxels/<scene>.npy`` when the next scene starts or at ``close()``, which writes the JSON
-    tables and ``racooper_recording.json`` with ``provenance``, the format and the counts; every
-    file but the clouds through a temporary file and a rename. The frames of a scene must come
-    together, in order. Padded CAV slots get no ``sample_data`` and no file. Usable as a context
-    manager: an exception leaves the tables unwritten.
+    ``voxels/<scene>.npy`` when it ends: when the next scene starts (or, with ``interleaved``,
+    at ``end_scene(scene)``) or at ``close()``, which writes the JSON tables and
+    ``racooper_recording.json`` with ``provenance``, the format and the counts; every file but
+    the clouds through a temporary file and a rename. A scene's frames come in order; without
+    ``interleaved`` they come together, with it frames of several open scenes may alternate
+    (one scene per RSU of a city, period by period). Padded CAV slots get no ``sample_data`` and
+    no file. Usable as a context manager: an exception leaves the tables unwritten.
     """
 
     def __init__(
@@ -118,8 +132,10 @@ class RecordingWriter:
         location: str = "",
         perception: PerceptionConfig | None = None,
         points: bool = False,
+        interleaved: bool = False,
     ) -> None:
         self.out_dir = Path(out_dir)
+        self.interleaved = bool(interleaved)
         if self.out_dir.exists() and (not self.out_dir.is_dir() or any(self.out_dir.iterdir())):
             raise DatasetError(
                 f"recording folder {self.out_dir}: exists and is not an empty folder; "
@@ -130,7 +146,7 @@ class RecordingWriter:
         self.location = location
         self.perception = perception or PerceptionConfig()
         self.points = bool(points)
-        self._scene_voxels: list[NDArray[np.uint8]] = []  # [A, bytes] per frame of the scene
+        self._open: dict[str, _OpenScene] = {}
         self.log_token = make_token("log", location)
         self.num_agents: int | None = None
         self._closed = False
@@ -140,7 +156,6 @@ class RecordingWriter:
         self._sample_data: list[dict[str, Any]] = []
         self._ego_poses: list[dict[str, Any]] = []
         self._calibrated: dict[tuple[int, float], dict[str, Any]] = {}
-        self._last_sample_data: dict[int, dict[str, Any]] = {}
         self._instances: list[dict[str, Any]] = []
         self._instance_samples: list[list[int]] = []
         self._instance_of: dict[str, int] = {}
@@ -176,18 +191,23 @@ class RecordingWriter:
                 f"frame at t={frame.time_s} s has {num_agents} scans; this recording has "
                 f"{self.num_agents} (RSU + M CAV slots); keep M fixed within a recording"
             )
-        if not self._scenes or self._scenes[-1]["name"] != scene:
+        if scene not in self._open:
             if scene in self._scene_names:
                 raise DatasetError(
-                    f"scene {scene!r} was already closed by another scene; add a scene's "
-                    "frames together"
+                    f"scene {scene!r} was already closed"
+                    + ("" if self.interleaved else " by another scene")
+                    + "; add a scene's frames together"
                 )
+            if not self.interleaved:
+                for name in list(self._open):
+                    self.end_scene(name)
             self._start_scene(scene)
-        record = self._scenes[-1]
+        open_scene = self._open[scene]
+        record = open_scene.record
         frame_index = record["nbr_samples"]
         timestamp_us = int(round(frame.time_s * 1e6))
         sample_token = make_token("sample", scene, frame_index)
-        previous = self._samples[-1] if frame_index > 0 else None
+        previous = open_scene.last_sample
         sample = {
             "token": sample_token,
             "timestamp": timestamp_us,
@@ -203,6 +223,7 @@ class RecordingWriter:
         record["nbr_samples"] = frame_index + 1
         sample_index = len(self._samples)
         self._samples.append(sample)
+        open_scene.last_sample = sample
 
         read_back = tuple(
             self._add_scan(scene, frame_index, sample_token, timestamp_us, scan)
@@ -216,14 +237,15 @@ class RecordingWriter:
                 for points in frame_points_in_rsu_frame(frame._replace(scans=read_back))
             ]
         )
-        self._scene_voxels.append(np.packbits(grids.reshape(num_agents, -1), axis=-1))
+        open_scene.voxels.append(np.packbits(grids.reshape(num_agents, -1), axis=-1))
         self._add_ground_truth(scene, sample_index, frame)
 
     def close(self) -> Path:
         """Write the tables and the provenance file; returns ``out_dir``."""
         if self._closed:
             return self.out_dir
-        self._write_scene_voxels()
+        for name in list(self._open):
+            self.end_scene(name)
         meta = self.out_dir / WRITTEN_METADATA_DIR
         tables: dict[str, Iterable[Mapping[str, Any]]] = {
             "scene": self._scenes,
@@ -302,28 +324,30 @@ class RecordingWriter:
         if exc_type is None:
             self.close()
 
-    def _write_scene_voxels(self) -> None:
-        """Write the current scene's packed voxels [frames, agents, bytes], if it has frames."""
-        if self._scene_voxels:
-            path = self.out_dir / VOXELS_DIR / f"{self._scenes[-1]['name']}.npy"
-            _write_npy_atomic(path, np.stack(self._scene_voxels))
-            self._scene_voxels = []
+    def end_scene(self, scene: str) -> None:
+        """End the open ``scene``: write its packed voxels [frames, agents, bytes] and free
+        them; a frame of it added later is refused."""
+        open_scene = self._open.pop(scene, None)
+        if open_scene is None:
+            raise DatasetError(f"scene {scene!r} is not open in this recording")
+        if open_scene.voxels:
+            _write_npy_atomic(
+                self.out_dir / VOXELS_DIR / f"{scene}.npy", np.stack(open_scene.voxels)
+            )
 
     def _start_scene(self, scene: str) -> None:
-        self._write_scene_voxels()
         self._scene_names.add(scene)
-        self._last_sample_data = {}
-        self._scenes.append(
-            {
-                "token": make_token("scene", scene),
-                "log_token": self.log_token,
-                "nbr_samples": 0,
-                "first_sample_token": "",
-                "last_sample_token": "",
-                "name": scene,
-                "description": "",
-            }
-        )
+        record = {
+            "token": make_token("scene", scene),
+            "log_token": self.log_token,
+            "nbr_samples": 0,
+            "first_sample_token": "",
+            "last_sample_token": "",
+            "name": scene,
+            "description": "",
+        }
+        self._scenes.append(record)
+        self._open[scene] = _OpenScene(record)
 
     def _calibrated_record(self, agent_id: int, mount_z_m: float) -> dict[str, Any]:
         key = (agent_id, mount_z_m)
@@ -375,7 +399,8 @@ class RecordingWriter:
         self._ego_poses.append(ego)
         calibrated = self._calibrated_record(scan.agent_id, z_m)
         token = make_token("sample_data", scene, frame_index, channel)
-        previous = self._last_sample_data.get(scan.agent_id)
+        last_sample_data = self._open[scene].last_sample_data
+        previous = last_sample_data.get(scan.agent_id)
         record = {
             "token": token,
             "sample_token": sample_token,
@@ -392,7 +417,7 @@ class RecordingWriter:
         }
         if previous is not None:
             previous["next"] = token
-        self._last_sample_data[scan.agent_id] = record
+        last_sample_data[scan.agent_id] = record
         self._sample_data.append(record)
         rotation, pose = sensor_world_pose(ego, calibrated)
         return scan._replace(
@@ -509,9 +534,10 @@ class RecordingProgress(NamedTuple):
     scene: str
 
 
-def scene_name(index: int) -> str:
-    """Name of a recording's scene ``index`` (0-based): ``scene_0000``, ``scene_0001``, ..."""
-    return f"scene_{index:04d}"
+def scene_name(index: int, rsu: int | None = None) -> str:
+    """Name of a recording's scene ``index`` (0-based): ``scene_0000``, ``scene_0001``, ...;
+    in a city recording, RSU ``rsu``'s view of SUMO scene ``index``: ``scene_0000_rsu0``, ..."""
+    return f"scene_{index:04d}" if rsu is None else f"scene_{index:04d}_rsu{rsu}"
 
 
 def _file_sha256(path: Path) -> str:
@@ -527,6 +553,7 @@ def record(
     progress: Callable[[RecordingProgress], None] | None = None,
     buildings_path: str | Path | None = None,
     points: bool = False,
+    rsu_junctions: Sequence[str] | None = None,
 ) -> Path:
     """Record ``frames`` periods of SUMO, perceived by the synthetic LiDARs, as a V2X-Sim layout:
     the tables and each scene's packed voxels on the grid of ``config.perception``, and, where
@@ -539,6 +566,17 @@ def record(
     CAVs are the connected vehicles holding the ``config.channel.num_links`` link slots
     (`mobility.CavSlots`): slot k is one vehicle for as long as it stays in range, as V2X-Sim's
     agent k is.
+
+    A city (``rsu_junctions``, two or more junction ids): ``frames`` periods of SUMO, each
+    perceived by every RSU; SUMO scene s gives one recording scene per RSU r,
+    ``scene_<s>_rsu<r>`` (`scene_name`), the RSU's frames of that run, its scenes listed in the
+    provenance with their junction. A CAV holds a slot at the RSU it is associated with
+    (`live.CityScenes`, handover margin ``traffic.handover_margin_db``); the RSU's pose is its
+    agent 0, so `train --data` and the recorded-frame evaluation read each scene as a
+    single-RSU period around that junction (no inter-RSU interference: a recording holds no
+    other RSU's allocation). Scenes of one SUMO run are consecutive, so a split by whole scenes
+    separates runs except at its borders. Each RSU has its own LiDAR noise stream (the second
+    child spawns one per RSU); ``buildings_path`` is for one RSU only.
 
     Randomness: ``SeedSequence(config.seed)`` spawns two children: the first spawns one child
     per scene, whose state gives that scene's SUMO seed (and the CAV draws), the second gives
@@ -561,13 +599,34 @@ def record(
             "(recordings are never overwritten)"
         )
     net_path = Path(net_path)
+    junctions = tuple(rsu_junctions or ())
+    city = len(junctions) > 1
+    if city and buildings_path is not None:
+        raise ValueError("buildings_path: a city recording reads each junction's buildings itself")
     root = np.random.SeedSequence(config.seed)
     sumo_seq, lidar_seq = root.spawn(2)
-    rng = np.random.default_rng(lidar_seq)
     num_scenes = -(-frames // scene_frames)
     scene_seqs = sumo_seq.spawn(num_scenes)
-    # SUMO's --seed of each scene's run, as SumoMobility derives it from the scene's child.
+    scene_lengths = [min(scene_frames, frames - s * scene_frames) for s in range(num_scenes)]
+    # SUMO's --seed of each scene's run, as SumoMobility derives it from the scene's child; a
+    # city's run gets the child's seed as an int (`live.CityScenes`), which SUMO derives again.
     sumo_seeds = [sumo_seed_of(child) for child in scene_seqs]
+    if city:
+        scene_list = [
+            {
+                "name": scene_name(s, r),
+                "sumo_seed": sumo_seed_of(sumo_seeds[s]),
+                "frames": scene_lengths[s],
+                "rsu_junction": junction,
+            }
+            for s in range(num_scenes)
+            for r, junction in enumerate(junctions)
+        ]
+    else:
+        scene_list = [
+            {"name": scene_name(s), "sumo_seed": sumo_seeds[s], "frames": scene_lengths[s]}
+            for s in range(num_scenes)
+        ]
     provenance = {
         "generator": "racooper-sumo",
         "version": racooper_sumo.__version__,
@@ -576,16 +635,10 @@ def record(
             "sha256": _file_sha256(net_path) if net_path.is_file() else "",
         },
         "seed": config.seed,
-        "frames": frames,
+        "frames": frames * (len(junctions) if city else 1),
         "scene_frames": scene_frames,
-        "scenes": [
-            {
-                "name": scene_name(s),
-                "sumo_seed": sumo_seeds[s],
-                "frames": min(scene_frames, frames - s * scene_frames),
-            }
-            for s in range(num_scenes)
-        ],
+        **({"periods": frames, "rsu_junctions": list(junctions)} if city else {}),
+        "scenes": scene_list,
         "config": dataclasses.asdict(config),
     }
 
@@ -595,29 +648,19 @@ def record(
     )
     try:
         writer = RecordingWriter(
-            staging, provenance, location=net_path.stem, perception=config.perception, points=points
+            staging,
+            provenance,
+            location=net_path.stem,
+            perception=config.perception,
+            points=points,
+            interleaved=city,
         )
-        done = 0
-        for scene_index, scene_seq in enumerate(scene_seqs):
-            scene = scene_name(scene_index)
-            with SumoMobility(
-                net_path,
-                config.traffic,
-                config.timing.period_s,
-                seed=scene_seq,
-                buildings_path=buildings_path,
-            ) as mobility:
-                sensors = SceneSensors(mobility.scenario, config.perception)
-                slots = CavSlots.for_traffic(
-                    config.traffic, config.channel.num_links, mobility.sumo_seed
-                )
-                for _ in range(min(scene_frames, frames - done)):
-                    snapshot = mobility.step_period()
-                    selection = slots.update(snapshot, mobility.rsu_xy_m)
-                    writer.add_frame(scene, sensors.perceive(snapshot, selection, rng))
-                    done += 1
-                    if progress is not None:
-                        progress(RecordingProgress(done, frames, scene))
+        if city:
+            _record_city(config, net_path, junctions, scene_lengths, sumo_seeds, lidar_seq,
+                         writer, progress)  # fmt: skip
+        else:
+            _record_one(config, net_path, scene_lengths, scene_seqs, lidar_seq, writer,
+                        progress, buildings_path)  # fmt: skip
         writer.close()
         if out_dir.exists():
             out_dir.rmdir()  # empty (checked above); a folder made meanwhile fails loudly here
@@ -626,3 +669,69 @@ def record(
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return out_dir
+
+
+def _record_one(
+    config: SimConfig,
+    net_path: Path,
+    scene_lengths: list[int],
+    scene_seqs: list[np.random.SeedSequence],
+    lidar_seq: np.random.SeedSequence,
+    writer: RecordingWriter,
+    progress: Callable[[RecordingProgress], None] | None,
+    buildings_path: str | Path | None,
+) -> None:
+    """`record`'s scenes around one RSU: one SUMO run per scene."""
+    rng = np.random.default_rng(lidar_seq)
+    done, total = 0, sum(scene_lengths)
+    for scene_index, (scene_seq, length) in enumerate(zip(scene_seqs, scene_lengths, strict=True)):
+        scene = scene_name(scene_index)
+        with SumoMobility(
+            net_path,
+            config.traffic,
+            config.timing.period_s,
+            seed=scene_seq,
+            buildings_path=buildings_path,
+        ) as mobility:
+            sensors = SceneSensors(mobility.scenario, config.perception)
+            slots = CavSlots.for_traffic(
+                config.traffic, config.channel.num_links, mobility.sumo_seed
+            )
+            for _ in range(length):
+                snapshot = mobility.step_period()
+                selection = slots.update(snapshot, mobility.rsu_xy_m)
+                writer.add_frame(scene, sensors.perceive(snapshot, selection, rng))
+                done += 1
+                if progress is not None:
+                    progress(RecordingProgress(done, total, scene))
+
+
+def _record_city(
+    config: SimConfig,
+    net_path: Path,
+    junctions: tuple[str, ...],
+    scene_lengths: list[int],
+    sumo_seeds: list[int],
+    lidar_seq: np.random.SeedSequence,
+    writer: RecordingWriter,
+    progress: Callable[[RecordingProgress], None] | None,
+) -> None:
+    """`record`'s scenes of a city: one SUMO run per scene, every RSU's view of each period."""
+    from racooper_sumo.live import CityScenes
+
+    rngs = [np.random.default_rng(child) for child in lidar_seq.spawn(len(junctions))]
+    done, total = 0, sum(scene_lengths)
+    for scene_index, (sumo_seed, length) in enumerate(zip(sumo_seeds, scene_lengths, strict=True)):
+        names = [scene_name(scene_index, r) for r in range(len(junctions))]
+        with CityScenes(config, net_path, junctions, None, sumo_seed, rngs) as scenes:
+            for _ in range(length):
+                snapshot, selections, _ = scenes.select(config.timing.period_s)
+                for name, sensors, selection, rng in zip(
+                    names, scenes.sensors, selections, rngs, strict=True
+                ):
+                    writer.add_frame(name, sensors.perceive(snapshot, selection, rng))
+                done += 1
+                if progress is not None:
+                    progress(RecordingProgress(done, total, names[0]))
+        for name in names:
+            writer.end_scene(name)
