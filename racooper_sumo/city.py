@@ -310,56 +310,6 @@ class CityVectorEnv:
         self.city.close()
 
 
-def train_city(
-    config: SimConfig,
-    net: Path,
-    rsu_junction: str,
-    episodes: int,
-    out: Path,
-    log_dir: Path,
-    val_periods: int = 5,
-    val_every: int = 100,
-    hppo: Any = None,
-    resume: bool = False,
-    detector_path: Path | None = None,
-    log: Any = print,
-):
-    """Train one set of HPPO weights on every RSU of the city on ``net`` (`CityVectorEnv`),
-    live: each episode is one RSU's period, so a city period gives one episode per RSU.
-    Validation: the greedy policy's mean return over ``val_periods`` city periods of the first
-    validation seed (`protocol.VALIDATION_SEEDS`, disjoint from every test seed), Random's on
-    the same as the reference; SUMO of the training city is closed while the validation city
-    runs (libsumo: one simulation per process) and the next block restarts it from its seed.
-    Returns the agent (also saved at ``out``)."""
-    from racooper_sumo.protocol import VALIDATION_SEEDS
-    from racooper_sumo.rl.train import check_resume, train_loop
-
-    check_resume(log_dir, resume)
-    train_city_env = CityParallelEnv(net, config, rsu_junction, detector_path)
-    val_city = CityParallelEnv(net, config, rsu_junction, detector_path)
-    train_env, val_env = CityVectorEnv(train_city_env), CityVectorEnv(val_city)
-    try:
-        return train_loop(
-            config,
-            train_env,
-            val_env,
-            val_periods * train_env.num_envs,
-            episodes,
-            out,
-            log_dir,
-            val_every=val_every,
-            hppo=hppo,
-            resume=resume,
-            log=log,
-            before_validation=train_env.close,
-            after_validation=val_env.close,
-            val_seed=VALIDATION_SEEDS[0],
-        )
-    finally:
-        train_env.close()
-        val_env.close()
-
-
 class HandoverCount(NamedTuple):
     """Handovers of the connected vehicles of a city over a stretch of simulated time."""
 

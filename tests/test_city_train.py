@@ -136,3 +136,102 @@ def test_train_live_on_two_rsus_of_the_grid(tmp_path, capsys):
     assert state.episodes_done == 4 and state.env_steps <= 4 * 10  # 2 periods of 10 steps
     rows = (logs / "validation.csv").read_text().strip().splitlines()
     assert len(rows) == 2 and rows[1].startswith("4,")
+
+
+SMALL_CITY = {
+    "traffic": {"warmup_s": 60.0},
+    "timing": {"period_ms": 50},
+    "perception": {"grid_half_extent_m": 32.0},
+    "features": {"grid_cells_x": 32, "grid_cells_y": 32},
+}
+
+
+def _steps(env, seed: int, steps: int) -> list:
+    """What ``env`` (cities of two RSUs) returns over ``steps`` steps from ``reset(seed)``
+    under fixed actions."""
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    per_city = np.random.default_rng(7).integers(0, [K] * M + [P] * M, (steps, 2, 2 * M))
+    actions = np.tile(per_city, (1, env.num_envs // 2, 1))  # every city's two RSUs alike
+    for t in range(steps):
+        obs, reward, terminated, truncated, infos = env.step(actions[t])
+        out += [obs, reward, terminated, truncated, infos["waiting"]]
+        out += [infos["reward_terms"]["rate"], infos["reward_terms"]["det_loss_drop"]]
+        out.append(infos.get("final_obs", np.zeros(0)))
+    return out
+
+
+@pytest.mark.slow
+def test_cities_on_ray_workers_equal_the_city_in_this_process():
+    """One city on a Ray worker equals the city stepped here bit for bit, across a period's
+    end (10 steps of 5 ms); with two cities the first city's rows are again the same and the
+    second city, reset from its own seed, sees other traffic."""
+    ray = pytest.importorskip("ray")
+    import torch
+
+    from racooper_sumo.city import CityParallelEnv
+    from racooper_sumo.city_training import CitiesVectorEnv, city_seed, start_city_workers
+    from racooper_sumo.config import SimConfig, with_overrides
+
+    config = with_overrides(SimConfig(), SMALL_CITY)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as on a worker: one Ray CPU
+    try:
+        here = CityVectorEnv(CityParallelEnv(GRID_NET, config, "N,NE"))
+        expected = _steps(here, seed=3, steps=12)
+        here.close()
+    finally:
+        torch.set_num_threads(threads)
+    assert expected[8 * 9 + 8].shape == (2, OBS_DIM)  # the 10th step ended the period
+    workers = start_city_workers(2, GRID_NET, config, "N,NE")
+    try:
+        one = CitiesVectorEnv(workers[:1])
+        assert one.num_envs == 2 and one.rows == [2]
+        for got, want in zip(_steps(one, seed=3, steps=12), expected, strict=True):
+            np.testing.assert_array_equal(got, want)
+        two = CitiesVectorEnv(workers)
+        assert two.num_envs == 4 and city_seed(3, 0) == 3 and city_seed(3, 1) != 3
+        both = _steps(two, seed=3, steps=12)
+        for got, want in zip(both, expected, strict=True):
+            if got.ndim and got.shape[0] == 4:
+                np.testing.assert_array_equal(got[:2], want)
+        assert not np.array_equal(both[0][2:], both[0][:2])
+    finally:
+        for worker in workers:
+            ray.kill(worker)
+        ray.shutdown()
+
+
+@pytest.mark.slow
+def test_train_two_cities_on_local_ray(tmp_path, capsys):
+    pytest.importorskip("ray")
+    import ray
+
+    config = tmp_path / "city.toml"
+    config.write_text(
+        "[traffic]\nwarmup_s = 60.0\n[timing]\nperiod_ms = 50\n[perception]\n"
+        "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
+    )
+    out, logs = tmp_path / "city.pt", tmp_path / "logs"
+    argv = ["train", "--net", str(GRID_NET), "--rsu-junction", "N,NE", "--config", str(config)]
+    argv += ["--episodes", "8", "--val-every", "8", "--val-periods", "1", "--cities", "2"]
+    try:
+        assert main([*argv, "--backend", "ray", "--out", str(out), "--log-dir", str(logs)]) == 0
+    finally:
+        ray.shutdown()
+    printed = capsys.readouterr().out
+    assert "2 cities on Ray workers" in printed and "trained 8 episodes" in printed
+    state = HPPOAgent.load_training_state(logs / "training_state.pt")
+    # One step of the two cities is 4 rows: 8 episodes of 10 steps are one period of each.
+    assert state.episodes_done == 8 and state.env_steps <= 8 * 10
+    assert HPPOAgent.load(out).dims.obs_dim == OBS_DIM
+
+
+def test_more_cities_need_ray(capsys):
+    argv = ["train", "--net", str(GRID_NET), "--rsu-junction", "N,NE", "--cities", "2"]
+    assert main([*argv, "--episodes", "8"]) != 0
+    err = capsys.readouterr().err
+    assert "--cities 2" in err and "--backend ray" in err and "Traceback" not in err
+    argv = ["train", "--data", "somewhere", "--backend", "ray"]
+    assert main(argv) != 0
+    assert "a recording trains in this process" in capsys.readouterr().err

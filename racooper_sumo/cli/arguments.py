@@ -144,6 +144,25 @@ DATA_DEFAULTS = {"split": "test", "val_frames": 15, "test_frames": 300}
 """Defaults of the ``--data`` options, as `train` splits (Table II: 15 validation, 300 test)."""
 
 
+def backend_of(args: argparse.Namespace) -> str:
+    """``local`` or ``ray`` from ``--backend`` and ``--ray-address``; refuses a local backend
+    with an address and Ray where it is not installed."""
+    if args.ray_address is not None and args.backend == "local":
+        raise UsageError(
+            f"--ray-address {args.ray_address} runs on Ray; drop --backend local (or the address)"
+        )
+    backend = "ray" if args.ray_address is not None else (args.backend or "local")
+    if backend == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise UsageError(
+                "--backend ray: Ray is not installed; pip install 'racooper-sumo[ray]' (or "
+                "ray), or drop the option"
+            )
+    return backend
+
+
 def add_data_arguments(parser: argparse.ArgumentParser) -> None:
     """``--data ROOT --split ...``: evaluate on a recording's or V2X-Sim copy's frames."""
     parser.add_argument(

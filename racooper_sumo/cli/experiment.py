@@ -10,6 +10,7 @@ from racooper_sumo.cli.arguments import (
     UsageError,
     add_data_arguments,
     add_rsu_junction,
+    backend_of,
     check_net,
     positive_int,
     resolve_data_arguments,
@@ -81,19 +82,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             "pass one of them, or add it to --methods or as --policy NAME=FILE"
         )
     base = config_overrides(args.config) if args.config is not None else {}
-    if args.ray_address is not None and args.backend == "local":
-        raise UsageError(
-            f"--ray-address {args.ray_address} runs on Ray; drop --backend local (or the address)"
-        )
-    backend = "ray" if args.ray_address is not None else (args.backend or "local")
-    if backend == "ray":
-        import importlib.util
-
-        if importlib.util.find_spec("ray") is None:
-            raise UsageError(
-                "--backend ray: Ray is not installed; pip install 'racooper-sumo[ray]' (or "
-                "ray), or drop the option"
-            )
+    backend = backend_of(args)
     if args.weights is not None:
         raise UsageError(
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "

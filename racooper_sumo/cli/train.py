@@ -63,6 +63,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     check_output_file(out, "--out")
     if args.data is None or names_city(config.traffic.rsu_junction):
         return _train_city(args, config, hppo, out, log_dir)
+    if args.cities != 1 or args.backend is not None or args.ray_address is not None:
+        raise ValueError(
+            "--cities, --backend and --ray-address spread a city's rollouts over Ray workers; "
+            "a recording trains in this process (--envs): drop them, or train live on a city "
+            "(--rsu-junction all, no --data)"
+        )
     if not args.data.is_dir():
         raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
     from racooper_sumo.rl.train import train_racooper
@@ -111,7 +117,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
     """HPPO live on the city of ``--rsu-junction`` (`city.train_city`)."""
-    from racooper_sumo.cli.arguments import check_net_rsus
+    from racooper_sumo.cli.arguments import backend_of, check_net_rsus
     from racooper_sumo.scenario import names_city
 
     spec = config.traffic.rsu_junction
@@ -128,18 +134,30 @@ def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
     if args.algo != "hppo":
         raise ValueError(f"--algo {args.algo} with --rsu-junction {spec}: a city trains hppo")
     rsus = check_net_rsus(args.net, spec)
-    if args.episodes < len(rsus):
+    backend = backend_of(args)
+    if backend == "local" and args.cities != 1:
         raise ValueError(
-            f"--episodes {args.episodes} with {len(rsus)} RSUs: a city period gives one episode "
-            f"per RSU; pass --episodes >= {len(rsus)}"
+            f"--cities {args.cities}: libsumo runs one simulation per process, so each further "
+            "city is a Ray worker; add --backend ray (or --ray-address), or drop --cities"
         )
-    from racooper_sumo.city import train_city
+    rows = len(rsus) * args.cities
+    if args.episodes < rows:
+        raise ValueError(
+            f"--episodes {args.episodes} with {args.cities} x {len(rsus)} RSUs: a city period "
+            f"gives one episode per RSU; pass --episodes >= {rows}"
+        )
+    from racooper_sumo.city_training import train_city
 
+    where = (
+        "in this process"
+        if backend == "local"
+        else f"{args.cities} cities on Ray workers ({args.ray_address or 'local Ray'})"
+    )
     print(
         f"training HPPO for {args.episodes} episodes live on {len(rsus)} RSUs of {args.net} "
-        f"({', '.join(rsus)}; one set of weights; {config.channel.bandwidth_hz / 1e6:g} MHz, "
-        f"reward {config.reward.kind}), validating on {args.val_periods} city periods every "
-        f"{args.val_every} episodes"
+        f"({', '.join(rsus)}; one set of weights; {where}; "
+        f"{config.channel.bandwidth_hz / 1e6:g} MHz, reward {config.reward.kind}), "
+        f"validating on {args.val_periods} city periods every {args.val_every} episodes"
     )
     agent = train_city(
         config,
@@ -153,6 +171,9 @@ def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
         hppo=hppo,
         resume=args.resume,
         detector_path=args.weights,
+        cities=args.cities,
+        backend=backend,
+        ray_address=args.ray_address,
     )
     print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
@@ -180,6 +201,24 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         type=positive_int,
         default=5,
         help="a city: validation city periods of the first validation seed (5)",
+    )
+    train.add_argument(
+        "--cities",
+        type=positive_int,
+        default=1,
+        help="a city: copies of the city trained side by side, each its own SUMO run on a Ray "
+        "worker (1; > 1 needs --backend ray)",
+    )
+    train.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        help="a city: where its rollouts run: this process (local, the default) or Ray workers "
+        "(ray; the default of --ray-address)",
+    )
+    train.add_argument(
+        "--ray-address",
+        help="a city: join the Ray cluster at this address (HOST:PORT of its head, or auto); "
+        "implies --backend ray",
     )
     train.add_argument(
         "--algo", choices=("hppo", "flat_ppo"), default="hppo", help="learner (default hppo)"
