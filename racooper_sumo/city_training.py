@@ -133,13 +133,9 @@ def start_city_workers(
     """``cities`` Ray actors of `CityWorker`, one CPU each; starts a local Ray with ``cities``
     CPUs unless Ray is running, or joins the cluster at ``ray_address`` (``ray.init(address=
     ...)``: a head's ``HOST:PORT``, or ``auto``)."""
-    import ray
+    from racooper_sumo.ray_cluster import ensure_ray
 
-    if not ray.is_initialized():
-        if ray_address is not None:
-            ray.init(address=ray_address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=cities, include_dashboard=False, log_to_driver=False)
+    ray = ensure_ray(cities, ray_address)
     actor = ray.remote(num_cpus=1)(CityWorker)
     return [actor.remote(net, config, rsu_junction, detector_path) for _ in range(cities)]
 

@@ -376,13 +376,9 @@ def run_sweep(
         for (p, s), left in zip(todo, missing, strict=True)
     ]
     if backend == "ray":
-        import ray
+        from racooper_sumo.ray_cluster import ensure_ray
 
-        if not ray.is_initialized():
-            if ray_address is not None:
-                ray.init(address=ray_address, log_to_driver=False)
-            else:
-                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        ray = ensure_ray(workers, ray_address)
         remote = ray.remote(num_cpus=1)(run_point)
         futures = {remote.remote(*a): (p, s) for a, (p, s) in zip(args, todo, strict=True)}
         pending = list(futures)

@@ -120,11 +120,7 @@ def test_the_learner_trains_on_no_waiting_row(monkeypatch):
 
 @pytest.mark.slow
 def test_train_live_on_two_rsus_of_the_grid(tmp_path, capsys):
-    config = tmp_path / "city.toml"
-    config.write_text(
-        "[traffic]\nwarmup_s = 60.0\n[timing]\nperiod_ms = 50\n[perception]\n"
-        "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
-    )
+    config = _small_city_toml(tmp_path)
     out, logs = tmp_path / "city.pt", tmp_path / "logs"
     argv = ["train", "--net", str(GRID_NET), "--rsu-junction", "N,NE", "--config", str(config)]
     argv += ["--episodes", "4", "--val-every", "4", "--val-periods", "1"]
@@ -136,6 +132,18 @@ def test_train_live_on_two_rsus_of_the_grid(tmp_path, capsys):
     assert state.episodes_done == 4 and state.env_steps <= 4 * 10  # 2 periods of 10 steps
     rows = (logs / "validation.csv").read_text().strip().splitlines()
     assert len(rows) == 2 and rows[1].startswith("4,")
+
+
+def _small_city_toml(tmp_path: Path) -> Path:
+    """`SMALL_CITY` as a ``--config`` file."""
+    path = tmp_path / "city.toml"
+    path.write_text(
+        "".join(
+            f"[{section}]\n" + "".join(f"{k} = {v}\n" for k, v in values.items())
+            for section, values in SMALL_CITY.items()
+        )
+    )
+    return path
 
 
 SMALL_CITY = {
@@ -207,11 +215,7 @@ def test_train_two_cities_on_local_ray(tmp_path, capsys):
     pytest.importorskip("ray")
     import ray
 
-    config = tmp_path / "city.toml"
-    config.write_text(
-        "[traffic]\nwarmup_s = 60.0\n[timing]\nperiod_ms = 50\n[perception]\n"
-        "grid_half_extent_m = 32.0\n[features]\ngrid_cells_x = 32\ngrid_cells_y = 32\n"
-    )
+    config = _small_city_toml(tmp_path)
     out, logs = tmp_path / "city.pt", tmp_path / "logs"
     argv = ["train", "--net", str(GRID_NET), "--rsu-junction", "N,NE", "--config", str(config)]
     argv += ["--episodes", "8", "--val-every", "8", "--val-periods", "1", "--cities", "2"]
