@@ -228,8 +228,9 @@ def test_sb3_make_vec_env_with_four_live_envs_steps(quick_config, untrained_dete
 def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
     quick_config, tiny_recording
 ):
-    """A recorded frame is cached only where a period reads it (`_SparseEncoding`); the
-    period it plays equals, step by step, the one played from the frame's whole features."""
+    """A recorded frame is cached only where a period reads it (`SparseEncoding`); the
+    period it plays, loaded in place (`start_sparse`) or expanded, equals step by step the one
+    played from the frame's whole features, also in an env row that held another period."""
     import dataclasses
 
     import torch
@@ -237,7 +238,7 @@ def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
 
     from racooper_sumo.perception.detector import encode_batch
     from racooper_sumo.recorded import slot_sample
-    from racooper_sumo.rl.env import _SparseEncoding
+    from racooper_sumo.rl.period import SparseEncoding
 
     # The shipped detector and the default sparse map: some cells sendable, most not.
     config = dataclasses.replace(quick_config, perception=config_32m().perception)
@@ -249,20 +250,29 @@ def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
     with torch.no_grad():
         whole = encode_batch(frames.detector, [sample])
     sparse = frames.cache[index].encoded
-    assert isinstance(sparse, _SparseEncoding)
+    assert isinstance(sparse, SparseEncoding)
     assert 0 < len(sparse.cav_values) < whole.cav_features[0].shape[-1] ** 2 * 4
+    envs.append(BatchedRACooperEnv(1, config, source=tiny_recording))
     periods = [env.periods for env in envs]
     channel = envs[0].periods.channels[0]
     gt = [envs[0].periods.gt_boxes[0]]
+    for name in ("rsu_features", "cav_features", "fused_cells"):  # a row left by another period
+        getattr(periods[2], name).fill_(7.0)
+    periods[2].selection.sent.fill_(True)
     periods[1].start([0], [channel], whole, gt)
     periods[0].start([0], [channel], sparse.expand(), gt, sparse.maps)
+    periods[2].start_sparse([0], [channel], [sparse], gt)
     rng = np.random.default_rng(0)
     for _ in range(config.timing.steps_per_period):
         rb = rng.integers(0, 2, size=(1, 4))
         power = rng.integers(0, 3, size=(1, 4))
-        a, b = periods[0].step(rb, power), periods[1].step(rb, power)
+        a, b, c = (p.step(rb, power) for p in periods)
         np.testing.assert_allclose(a.reward, b.reward, rtol=1e-6, atol=1e-7)
         np.testing.assert_array_equal(a.cells_sent, b.cells_sent)
+        np.testing.assert_array_equal(c.reward, a.reward)
+        np.testing.assert_array_equal(c.cells_sent, a.cells_sent)
     assert periods[0].selection.sent.any()
+    for name in ("rsu_features", "cav_features", "fused_cells", "reduced_cells"):
+        assert torch.equal(getattr(periods[2], name), getattr(periods[0], name)), name
     for env in envs:
         env.close()

@@ -26,7 +26,7 @@ from __future__ import annotations
 import pickle
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -42,8 +42,8 @@ from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.period import (
     CollaborativePeriods,
     PrecomputedMaps,
+    SparseEncoding,
     observation,
-    precompute_maps,
 )
 from racooper_sumo.scenario import BUNDLED_NET
 
@@ -75,48 +75,6 @@ class _PeriodFrame:
         self.ids, self.x_m, self.y_m, self.speed_mps = ids, x_m, y_m, speed_mps
         self.mask, self.encoded, self.gt_boxes, self.rsu_xy_m = mask, encoded, gt_boxes, rsu_xy_m
         self.maps = maps
-
-
-class _SparseEncoding(NamedTuple):
-    """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
-    F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
-    and the maps computed from the whole features. About 1.4 MB a frame at the defaults,
-    against 10 MB for the whole float32 features."""
-
-    maps: PrecomputedMaps
-    cav_mask: torch.Tensor
-    """[1, M], bool."""
-    cav_values: torch.Tensor
-    """F_m at ``maps.cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
-    rsu_values: torch.Tensor
-    """F_0 at the cells where any CAV's sparse confidence is positive (row-major). [U, C]."""
-
-    @classmethod
-    def of(cls, detector, config: SimConfig, encoded: EncodedBatch) -> _SparseEncoding:
-        maps = precompute_maps(detector, config, encoded)
-        sendable = maps.cav_confidence[0] > 0  # [M, X, Y]
-        cav, row, col = sendable.nonzero(as_tuple=True)
-        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
-        return cls(
-            maps=maps,
-            cav_mask=encoded.cav_mask.clone(),
-            cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
-            rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().clone(),
-        )
-
-    def expand(self) -> EncodedBatch:
-        """Features [1, C, X, Y] / [1, M, C, X, Y], zero where no CAV can send."""
-        conf = self.maps.cav_confidence[0]
-        cavs, size_x, size_y = conf.shape
-        channels = self.cav_values.shape[1]
-        sendable = conf > 0
-        cav_features = torch.zeros(1, cavs, channels, size_x, size_y)
-        cav, row, col = sendable.nonzero(as_tuple=True)
-        cav_features[0, cav, :, row, col] = self.cav_values
-        rsu_features = torch.zeros(1, channels, size_x, size_y)
-        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
-        rsu_features[0, :, union_row, union_col] = self.rsu_values.t()
-        return EncodedBatch(rsu_features, cav_features, self.cav_mask)
 
 
 class LiveFrames:
@@ -288,7 +246,7 @@ class RecordedFrames:
     """Frames of a recording / V2X-Sim copy over ``indices``.
 
     With max fusion, a frame is encoded once, the first time it is played, and its encoding is
-    cached only where a period reads it (`_SparseEncoding`, about 1.4 MB a frame; the whole
+    cached only where a period reads it (`rl.period.SparseEncoding`, about 1.4 MB a frame; the whole
     encoder output is 512 values a cell for each of the 1 + M agents, 10 MB a frame). With
     attention fusion, which reads every cell, the voxelised frame (packed occupancy, about
     100 kB) is cached instead and encoded whenever an episode starts.
@@ -320,8 +278,8 @@ class RecordedFrames:
         if index not in self.cache:
             self.cache[index] = self._load(index)
         frame = self.cache[index]
-        if isinstance(frame.encoded, _SparseEncoding):
-            encoded, maps = frame.encoded.expand(), frame.encoded.maps
+        if isinstance(frame.encoded, SparseEncoding):  # loaded as it is (`start_sparse`)
+            encoded, maps = frame.encoded, frame.encoded.maps
         else:
             with torch.no_grad():
                 encoded, maps = encode_batch(self.detector, [frame.encoded]), None
@@ -347,7 +305,7 @@ class RecordedFrames:
         if self.detector.attention is None:
             with torch.no_grad():
                 encoded = encode_batch(self.detector, [sample])
-            sample = _SparseEncoding.of(self.detector, config, encoded)
+            sample = SparseEncoding.of(self.detector, config, encoded)
         return _PeriodFrame(
             links.ids,
             links.x_m,
@@ -486,11 +444,15 @@ class BatchedRACooperEnv:
             )
             encoded.append(frame.encoded)
             gts.append(frame.gt_boxes)
-        batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*encoded, strict=True)))
-        precomputed = None
-        if all(m is not None for m in maps):
-            precomputed = PrecomputedMaps(*(torch.cat(parts) for parts in zip(*maps, strict=True)))
-        self.periods.start(env_ids, channels, batch, gts, precomputed)
+        if all(isinstance(e, SparseEncoding) for e in encoded):
+            self.periods.start_sparse(env_ids, channels, encoded, gts)
+        else:
+            dense = [e.expand() if isinstance(e, SparseEncoding) else e for e in encoded]
+            batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*dense, strict=True)))
+            precomputed = None
+            if all(m is not None for m in maps):
+                precomputed = PrecomputedMaps(*(torch.cat(p) for p in zip(*maps, strict=True)))
+            self.periods.start(env_ids, channels, batch, gts, precomputed)
         self.episode_return[list(env_ids)] = 0.0
         self.episode_length[list(env_ids)] = 0
 

@@ -105,6 +105,52 @@ def precompute_maps(
     )
 
 
+class SparseEncoding(NamedTuple):
+    """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
+    F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
+    and the maps computed from the whole features. About 1.4 MB a frame at the defaults,
+    against 10 MB for the whole float32 features; `CollaborativePeriods.start_sparse` loads
+    it without building the whole features."""
+
+    maps: PrecomputedMaps
+    cav_mask: torch.Tensor
+    """[1, M], bool."""
+    cav_values: torch.Tensor
+    """F_m at ``maps.cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
+    rsu_values: torch.Tensor
+    """F_0 at the cells where any CAV's sparse confidence is positive (row-major). [U, C]."""
+
+    @classmethod
+    def of(cls, detector, config: SimConfig, encoded: EncodedBatch) -> SparseEncoding:
+        maps = precompute_maps(detector, config, encoded)
+        cav, row, col = maps.cav_confidence[0].gt(0).nonzero(as_tuple=True)
+        union_row, union_col = maps.cav_confidence[0].gt(0).any(dim=0).nonzero(as_tuple=True)
+        return cls(
+            maps=maps,
+            cav_mask=encoded.cav_mask.clone(),
+            cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
+            rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().clone(),
+        )
+
+    def cells(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(cav, row, col) of ``cav_values`` and (row, col) of ``rsu_values``."""
+        sendable = self.maps.cav_confidence[0] > 0
+        cav, row, col = sendable.nonzero(as_tuple=True)
+        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
+        return cav, row, col, union_row, union_col
+
+    def expand(self) -> EncodedBatch:
+        """Features [1, C, X, Y] / [1, M, C, X, Y], zero where no CAV can send."""
+        cavs, size_x, size_y = self.maps.cav_confidence[0].shape
+        channels = self.cav_values.shape[1]
+        cav, row, col, union_row, union_col = self.cells()
+        cav_features = torch.zeros(1, cavs, channels, size_x, size_y)
+        cav_features[0, cav, :, row, col] = self.cav_values
+        rsu_features = torch.zeros(1, channels, size_x, size_y)
+        rsu_features[0, :, union_row, union_col] = self.rsu_values.t()
+        return EncodedBatch(rsu_features, cav_features, self.cav_mask)
+
+
 def _fuse_received(
     detector: BevDetector,
     fused_cells: torch.Tensor,
@@ -195,21 +241,68 @@ class CollaborativePeriods:
         ``precomputed``: the RSU's reduced map and the CAVs' sparse confidences of these
         frames, computed before from the same features (`precompute_maps`); then ``encoded``
         need hold F_0 and F_m only at the cells a CAV can send (`PrecomputedMaps`)."""
+        self._set_channels(env_ids, channels, encoded.cav_mask, gt_boxes)
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
-        for row, env in enumerate(env_ids):
-            link_mask = channels[row].link_mask
-            if not np.array_equal(link_mask, encoded.cav_mask[row].numpy()):
-                raise ValueError(
-                    f"env {env}: channel link mask {link_mask.tolist()} differs from the CAVs "
-                    f"present {encoded.cav_mask[row].tolist()}; links and CAV slots must agree"
-                )
-            self.channels[env] = channels[row]
-            self.gt_boxes[env] = np.asarray(gt_boxes[row], dtype=np.float64).reshape(-1, 5)
         self.rsu_features[ids] = encoded.rsu_features
         self.cav_features[ids] = quantise(encoded.cav_features, self.config.features.bits_per_value)
-        self.cav_mask[ids] = encoded.cav_mask
+        self.fused_cells[ids] = encoded.rsu_features.permute(0, 2, 3, 1)
         if precomputed is None:
             precomputed = precompute_maps(self.detector, self.config, encoded)
+        self._load_maps(env_ids, precomputed)
+
+    @torch.no_grad()
+    def start_sparse(
+        self,
+        env_ids: Sequence[int],
+        channels: Sequence[PeriodChannel],
+        frames: Sequence[SparseEncoding],
+        gt_boxes: Sequence[np.ndarray],
+    ) -> None:
+        """`start` from frames kept only where a period reads them (`SparseEncoding`): each
+        env's feature rows are cleared and written at the sendable cells in place, the whole
+        [M, C, X, Y] features never built. The same period as ``start(..., frame.expand(),
+        ..., frame.maps)``, number for number (a test holds it)."""
+        cav_mask = torch.cat([frame.cav_mask for frame in frames])
+        self._set_channels(env_ids, channels, cav_mask, gt_boxes)
+        bits = self.config.features.bits_per_value
+        for env, frame in zip(env_ids, frames, strict=True):
+            cav, row, col, union_row, union_col = frame.cells()
+            self.rsu_features[env].zero_()
+            self.cav_features[env].zero_()
+            self.fused_cells[env].zero_()
+            self.cav_features[env, cav, :, row, col] = frame.cav_values
+            if bits != 32:  # per map and channel: needs the whole map's max
+                self.cav_features[env] = quantise(self.cav_features[env], bits)
+            self.rsu_features[env, :, union_row, union_col] = frame.rsu_values.t()
+            self.fused_cells[env, union_row, union_col] = frame.rsu_values
+        maps = [frame.maps for frame in frames]
+        maps = PrecomputedMaps(*(torch.cat(parts) for parts in zip(*maps, strict=True)))
+        self._load_maps(env_ids, maps)
+
+    def _set_channels(
+        self,
+        env_ids: Sequence[int],
+        channels: Sequence[PeriodChannel],
+        cav_mask: torch.Tensor,
+        gt_boxes: Sequence[np.ndarray],
+    ) -> None:
+        for row, env in enumerate(env_ids):
+            link_mask = channels[row].link_mask
+            if not np.array_equal(link_mask, cav_mask[row].numpy()):
+                raise ValueError(
+                    f"env {env}: channel link mask {link_mask.tolist()} differs from the CAVs "
+                    f"present {cav_mask[row].tolist()}; links and CAV slots must agree"
+                )
+        for row, env in enumerate(env_ids):
+            self.channels[env] = channels[row]
+            self.gt_boxes[env] = np.asarray(gt_boxes[row], dtype=np.float64).reshape(-1, 5)
+        self.cav_mask[torch.as_tensor(list(env_ids), dtype=torch.long)] = cav_mask
+
+    def _load_maps(self, env_ids: Sequence[int], precomputed: PrecomputedMaps) -> None:
+        """The rest of a start, once the features are in place: selection state, heads,
+        RSU confidence, targets, L_det and the initial gains of ``env_ids``."""
+        ids = torch.as_tensor(list(env_ids), dtype=torch.long)
+        cav_mask = self.cav_mask[ids]
         cav_conf = precomputed.cav_confidence
         sent = self.selection.sent.clone()
         sent[ids] = False
@@ -219,7 +312,6 @@ class CollaborativePeriods:
             cav_confidence=confidence, sent=sent, cav_mask=self.cav_mask.clone()
         )
         reduced = precomputed.rsu_reduced
-        self.fused_cells[ids] = encoded.rsu_features.permute(0, 2, 3, 1)
         self.reduced_cells[ids] = reduced.permute(0, 2, 3, 1)
         if self.incremental is not None:
             head = self.incremental.reset(ids, reduced)
@@ -238,7 +330,7 @@ class CollaborativePeriods:
         self.det_loss[list(env_ids)] = parts.total.numpy()
         self.initial_det_loss[list(env_ids)] = self.det_loss[list(env_ids)]
         self.cls_loss[list(env_ids)] = parts.cls.numpy()
-        masked = SelectionState(cav_conf, torch.zeros_like(sent[ids]), encoded.cav_mask)
+        masked = SelectionState(cav_conf, torch.zeros_like(sent[ids]), cav_mask)
         self.initial_gain[ids] = gain_map(masked.cav_confidence_masked, request_map(rsu_confidence))
         self.initial_value[list(env_ids)] = self.initial_gain[ids].sum(dim=(-2, -1)).sum(1).numpy()
         self.step_index[list(env_ids)] = 0
