@@ -62,11 +62,18 @@ def test_request_and_gain_match_formulas():
     )
 
 
-def test_step_sends_top_gain_unsent_cells():
-    gen = _generator(2)
+@pytest.mark.parametrize("ties", [False, True])
+def test_step_sends_top_gain_unsent_cells(ties):
+    """Against a stable descending sort of each map; with ``ties``, gains on 4 levels (most
+    equal to another), a third of them 0, and budgets from 0 up."""
+    gen = _generator(2 + ties)
     gain = torch.rand(E, M, H, W, generator=gen)
+    if ties:
+        gain = torch.floor(gain * 6).clamp(max=4) / 4  # 0, 0.25, ..., 1
     sent = torch.rand(E, M, H, W, generator=gen) < 0.3
     budget = torch.randint(0, CELLS, (E, M), generator=gen).double() + 0.7
+    if ties:
+        budget[0, 0] = 0.0
 
     mask = top_budget_masks(gain, budget, sent).numpy()
 
@@ -74,7 +81,7 @@ def test_step_sends_top_gain_unsent_cells():
     for e in range(E):
         for m in range(M):
             flat_gain = gain_np[e, m].ravel()
-            unsent = np.flatnonzero(~sent_np[e, m].ravel())
+            unsent = np.flatnonzero(~sent_np[e, m].ravel() & (flat_gain > 0))
             order = unsent[np.argsort(-flat_gain[unsent], kind="stable")]
             expected = np.zeros(CELLS, bool)
             expected[order[: int(np.floor(budget_np[e, m]))]] = True

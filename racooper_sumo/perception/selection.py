@@ -106,12 +106,20 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
         budget_cells.to(torch.float64), sendable.sum(dim=-1).to(torch.float64)
     ).long()
 
-    # Cells that cannot be sent sort last; rank[c] is cell c's position in the descending order.
-    sort_key = flat_gain.masked_fill(~sendable, float("-inf"))
-    order = torch.sort(sort_key, dim=-1, descending=True, stable=True).indices
-    positions = torch.arange(height * width, device=gain.device).expand_as(order)
-    rank = torch.empty_like(order).scatter_(-1, order, positions)
-    mask = (rank < count.unsqueeze(-1)) & sendable
+    # The count-th largest sendable gain of each map (a top-k of the largest count, not a sort
+    # of every cell): gains above it go, and of the gains equal to it the lowest cell indices
+    # fill what is left, which is what a stable descending sort would take.
+    largest = int(count.max()) if count.numel() else 0
+    if largest == 0:
+        return torch.zeros_like(sent)
+    key = flat_gain.masked_fill(~sendable, float("-inf"))
+    top = torch.topk(key, largest, dim=-1).values
+    cut = top.gather(-1, (count - 1).clamp(min=0).unsqueeze(-1))
+    above = key > cut
+    tied = key == cut
+    left = count.unsqueeze(-1) - above.sum(dim=-1, keepdim=True)
+    mask = (above | (tied & (tied.cumsum(dim=-1) <= left))) & sendable
+    mask &= (count > 0).unsqueeze(-1)
     return mask.reshape(num_envs, num_cavs, height, width)
 
 
