@@ -237,11 +237,16 @@ class TrainingFigures(NamedTuple):
 
 
 def training_figures(
-    config: SimConfig, source: Path, envs: int, episodes: int = 200, frames: int = 64
+    config: SimConfig,
+    source: Path,
+    envs: int,
+    episodes: int = 200,
+    frames: int = 64,
+    network: str = "mlp",
 ) -> TrainingFigures:
-    """HPPO (the shipped preset) trained for ``episodes`` episodes on ``frames`` frames of a
-    recording (all of them, if it has fewer), their encodings cached by a first run; the
-    second run is timed."""
+    """HPPO (the shipped preset, actors and critics ``network``) trained for ``episodes``
+    episodes on ``frames`` frames of a recording (all of them, if it has fewer), their
+    encodings cached by a first run; the second run is timed."""
     from racooper_sumo.perception.datasets import V2XSimDataset
     from racooper_sumo.rl.env import BatchedRACooperEnv
     from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, hppo_preset, train_hppo
@@ -270,7 +275,7 @@ def training_figures(
     agent = HPPOAgent.from_spaces(
         env.single_observation_space,
         env.single_action_space,
-        hppo_preset(DEFAULT_PRESET, seed=config.seed),
+        hppo_preset(DEFAULT_PRESET, seed=config.seed, network=network),
     )
     seconds.update(dict.fromkeys(seconds, 0.0))
     start = time.perf_counter()
@@ -311,10 +316,10 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
         rate = env_steps_per_s(config, source, envs)
         episodes_h = rate * 3600 / per_episode
         print(f"env: {envs:>2} envs: {rate:,.0f} steps/s = {episodes_h:,.0f} episodes/h")
-    for envs in (1, 10):
-        train = training_figures(config, source, envs)
+    for network, envs in (("mlp", 1), ("mlp", 10), ("set", 1), ("set", 10)):
+        train = training_figures(config, source, envs, network=network)
         print(
-            f"train: {envs:>2} envs: {train.steps_per_s:,.0f} steps/s = "
+            f"train: {network} network, {envs:>2} envs: {train.steps_per_s:,.0f} steps/s = "
             f"{train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO updates; "
             f"time: period steps {100 * train.period_share:.0f}%, episode starts "
             f"{100 * train.start_share:.0f}%, rest of env {100 * train.env_other_share:.0f}%, "

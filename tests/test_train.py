@@ -150,11 +150,14 @@ def test_flat_ppo_trains_a_few_updates_and_run_uses_both_policies(
     assert {"racooper", "flat_ppo", "max_rate", "rsu_alone"} <= set(summary["method"])
 
 
-def test_training_benchmark_accounts_for_the_whole_run(quick_config, tiny_recording):
-    """`bench`'s training figure: the shares of the run add up to one, every part is timed."""
+@pytest.mark.parametrize("network", ["mlp", "set"])
+def test_training_benchmark_accounts_for_the_whole_run(quick_config, tiny_recording, network):
+    """`bench`'s training figures: the shares of the run add up to one, every part is timed."""
     from racooper_sumo.bench import training_figures
 
-    figures = training_figures(quick_config, tiny_recording, envs=2, episodes=4, frames=4)
+    figures = training_figures(
+        quick_config, tiny_recording, envs=2, episodes=4, frames=4, network=network
+    )
     shares = figures[1:]
     assert figures.steps_per_s > 0
     assert all(share >= 0 for share in shares) and sum(shares) == pytest.approx(1.0)
