@@ -604,11 +604,6 @@ def plot_forest(paired: pd.DataFrame, png: Path, title: str = "") -> Path:
 def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> Path:
     """Validation return every 100 episodes with Random as reference (paper Fig. 4), one curve
     per training log (labelled by its log folder's name); ``convergence.csv`` holds them all."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     if isinstance(validation_csvs, str | Path):
         validation_csvs = [validation_csvs]
     frames = []
@@ -621,17 +616,44 @@ def plot_convergence(validation_csvs: Path | Sequence[Path], out_dir: Path) -> P
     frame = pd.concat(frames, ignore_index=True)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_csv_atomic(frame, out_dir / "convergence.csv")
-    fig, ax = plt.subplots(figsize=(5, 3.4))
-    for run, group in frame.groupby("run", sort=False):
-        ax.plot(group["episodes"], group["racooper_return"], label=f"RACooper (HPPO, {run})")
-    first = frames[0]
-    ax.plot(first["episodes"], first["random_return"], "--", label="Random")
+    return save_figure(convergence_figure(frame), out_dir / "convergence.png")
+
+
+def convergence_figure(frame: pd.DataFrame):
+    """The convergence plot of `plot_convergence`'s table. Runs whose Random returns differ
+    (another reward, other validation frames) each get their own dashed Random line in their
+    colour; runs that share it, one."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = list(frame.groupby("run", sort=False))
+    first = runs[0][1]
+    shared = all(
+        len(group) == len(first)
+        and np.allclose(group["random_return"].to_numpy(), first["random_return"].to_numpy())
+        for _, group in runs
+    )
+    fig, ax = plt.subplots(figsize=(5, 3.4) if shared else (8, 3.4))
+    for run, group in runs:
+        (line,) = ax.plot(
+            group["episodes"], group["racooper_return"], label=f"RACooper (HPPO, {run})"
+        )
+        if not shared:
+            ax.plot(group["episodes"], group["random_return"], "--", color=line.get_color(),
+                    label=f"Random ({run})")  # fmt: skip
+    if shared:
+        ax.plot(first["episodes"], first["random_return"], "--", color="0.4", label="Random")
     ax.set_xlabel("training episodes")
     ax.set_ylabel("validation return")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if shared:
+        ax.legend(fontsize=8)
+    else:  # beside the axes: a line per curve and per Random would cover the curves
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    return save_figure(fig, out_dir / "convergence.png")
+    return fig
 
 
 def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[str]) -> list[Path]:

@@ -214,3 +214,27 @@ def test_convergence_plots_one_curve_per_training_log(tmp_path):
     }
     with pytest.raises(ValueError, match="missing.*racooper-sumo train --log-dir"):
         ex.plot_convergence(tmp_path / "missing" / "validation.csv", tmp_path / "out")
+
+
+@pytest.mark.parametrize("other_random", [35.0, 2.0])
+def test_convergence_draws_each_runs_random_where_they_differ(other_random):
+    """Runs trained on different rewards have different Random returns: each is drawn (one
+    dashed line a run); runs sharing one get a single Random line."""
+    import matplotlib.pyplot as plt
+
+    frame = pd.DataFrame(
+        {
+            "episodes": [100, 200] * 2,
+            "racooper_return": [10.0, 70.0, 1.0, 3.0],
+            "random_return": [35.0, 35.0, other_random, other_random],
+            "run": ["paper", "paper", "det_drop", "det_drop"],
+        }
+    )
+    fig = ex.convergence_figure(frame)
+    labels = [line.get_label() for line in fig.axes[0].get_lines()]
+    plt.close(fig)
+    if other_random == 35.0:
+        assert labels.count("Random") == 1 and len(labels) == 3
+    else:
+        assert "Random (paper)" in labels and "Random (det_drop)" in labels
+        assert len(labels) == 4
