@@ -105,6 +105,18 @@ def precompute_maps(
     )
 
 
+def _sendable_cells(
+    cav_confidence: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(cav, row, col) of every cell of positive sparse confidence ``cav_confidence`` [M, X,
+    Y], and (row, col) of their union over the CAVs, row-major: where `SparseEncoding` keeps
+    F_m and F_0."""
+    sendable = cav_confidence > 0
+    cav, row, col = sendable.nonzero(as_tuple=True)
+    union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
+    return cav, row, col, union_row, union_col
+
+
 class SparseEncoding(NamedTuple):
     """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
     F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
@@ -123,8 +135,7 @@ class SparseEncoding(NamedTuple):
     @classmethod
     def of(cls, detector, config: SimConfig, encoded: EncodedBatch) -> SparseEncoding:
         maps = precompute_maps(detector, config, encoded)
-        cav, row, col = maps.cav_confidence[0].gt(0).nonzero(as_tuple=True)
-        union_row, union_col = maps.cav_confidence[0].gt(0).any(dim=0).nonzero(as_tuple=True)
+        cav, row, col, union_row, union_col = _sendable_cells(maps.cav_confidence[0])
         return cls(
             maps=maps,
             cav_mask=encoded.cav_mask.clone(),
@@ -134,10 +145,7 @@ class SparseEncoding(NamedTuple):
 
     def cells(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """(cav, row, col) of ``cav_values`` and (row, col) of ``rsu_values``."""
-        sendable = self.maps.cav_confidence[0] > 0
-        cav, row, col = sendable.nonzero(as_tuple=True)
-        union_row, union_col = sendable.any(dim=0).nonzero(as_tuple=True)
-        return cav, row, col, union_row, union_col
+        return _sendable_cells(self.maps.cav_confidence[0])
 
     def expand(self) -> EncodedBatch:
         """Features [1, C, X, Y] / [1, M, C, X, Y], zero where no CAV can send."""
