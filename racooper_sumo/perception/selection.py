@@ -108,7 +108,8 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
 
     # The count-th largest sendable gain of each map (a top-k of the largest count, not a sort
     # of every cell): gains above it go, and of the gains equal to it the lowest cell indices
-    # fill what is left, which is what a stable descending sort would take.
+    # fill what is left, which is what a stable descending sort would take. A map of count 0
+    # takes nothing: no gain is above its largest, and its first tied cell already exceeds 0.
     largest = int(count.max()) if count.numel() else 0
     if largest == 0:
         return torch.zeros_like(sent)
@@ -119,7 +120,6 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
     tied = key == cut
     left = count.unsqueeze(-1) - above.sum(dim=-1, keepdim=True)
     mask = (above | (tied & (tied.cumsum(dim=-1) <= left))) & sendable
-    mask &= (count > 0).unsqueeze(-1)
     return mask.reshape(num_envs, num_cavs, height, width)
 
 
