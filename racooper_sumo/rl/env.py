@@ -444,11 +444,11 @@ class BatchedRACooperEnv:
             )
             encoded.append(frame.encoded)
             gts.append(frame.gt_boxes)
-        if all(isinstance(e, SparseEncoding) for e in encoded):
+        # One source kind per env: recorded frames under max fusion are all sparse.
+        if isinstance(encoded[0], SparseEncoding):
             self.periods.start_sparse(env_ids, channels, encoded, gts)
         else:
-            dense = [e.expand() if isinstance(e, SparseEncoding) else e for e in encoded]
-            batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*dense, strict=True)))
+            batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*encoded, strict=True)))
             precomputed = None
             if all(m is not None for m in maps):
                 precomputed = PrecomputedMaps(*(torch.cat(p) for p in zip(*maps, strict=True)))

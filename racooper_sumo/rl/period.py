@@ -249,7 +249,7 @@ class CollaborativePeriods:
         ``precomputed``: the RSU's reduced map and the CAVs' sparse confidences of these
         frames, computed before from the same features (`precompute_maps`); then ``encoded``
         need hold F_0 and F_m only at the cells a CAV can send (`PrecomputedMaps`)."""
-        self._set_channels(env_ids, channels, encoded.cav_mask, gt_boxes)
+        self._set_links(env_ids, channels, encoded.cav_mask, gt_boxes)
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
         self.rsu_features[ids] = encoded.rsu_features
         self.cav_features[ids] = quantise(encoded.cav_features, self.config.features.bits_per_value)
@@ -271,7 +271,7 @@ class CollaborativePeriods:
         [M, C, X, Y] features never built. The same period as ``start(..., frame.expand(),
         ..., frame.maps)``, number for number (a test holds it)."""
         cav_mask = torch.cat([frame.cav_mask for frame in frames])
-        self._set_channels(env_ids, channels, cav_mask, gt_boxes)
+        self._set_links(env_ids, channels, cav_mask, gt_boxes)
         bits = self.config.features.bits_per_value
         for env, frame in zip(env_ids, frames, strict=True):
             cav, row, col, union_row, union_col = frame.cells()
@@ -287,13 +287,15 @@ class CollaborativePeriods:
         maps = PrecomputedMaps(*(torch.cat(parts) for parts in zip(*maps, strict=True)))
         self._load_maps(env_ids, maps)
 
-    def _set_channels(
+    def _set_links(
         self,
         env_ids: Sequence[int],
         channels: Sequence[PeriodChannel],
         cav_mask: torch.Tensor,
         gt_boxes: Sequence[np.ndarray],
     ) -> None:
+        """Each env's channel, ground truth and CAV slots, the channel's links checked
+        against the slots first (nothing is written when one disagrees)."""
         for row, env in enumerate(env_ids):
             link_mask = channels[row].link_mask
             if not np.array_equal(link_mask, cav_mask[row].numpy()):
