@@ -200,11 +200,18 @@ def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
         assert torch.equal(moments[key]["exp_avg_sq"], value["exp_avg_sq"])
 
 
-def test_files_saved_before_the_network_field_load_as_mlp():
-    # The shipped paper's agent was trained and saved before the field existed.
+def test_files_saved_before_the_network_field_load_as_mlp(tmp_path: Path):
+    # Policies trained before the field existed hold no "network" in their config.
     payload = torch.load(PAPER_POLICY, map_location="cpu", weights_only=True)
-    assert "network" not in payload["config"]
-    assert HPPOAgent.load(PAPER_POLICY).config.network == "mlp"
+    payload["config"].pop("network", None)
+    old = tmp_path / "before_the_field.pt"
+    torch.save(payload, old)
+    loaded = HPPOAgent.load(old)
+    assert loaded.config.network == "mlp"
+    for (name, x), y in zip(
+        HPPOAgent.load(PAPER_POLICY).state_dict().items(), loaded.state_dict().values(), strict=True
+    ):
+        assert torch.equal(x, y), name
 
 
 def test_the_shipped_policy_is_the_set_network_and_the_papers_agent_beside_it():
