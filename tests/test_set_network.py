@@ -37,6 +37,11 @@ def single_torch_thread():
     torch.set_num_threads(before)
 
 
+def assert_same_weights(a: HPPOAgent, b: HPPOAgent) -> None:
+    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values(), strict=True):
+        assert torch.equal(x, y), name
+
+
 class Trained(NamedTuple):
     agents: dict[str, HPPOAgent]
     """A set and an MLP agent, each after 3 updates on the tiny recording."""
@@ -180,8 +185,7 @@ def test_set_agent_draws_nothing_from_the_global_rngs():
     a = HPPOAgent(3 * M + M * K + 1, M, K, P, HPPOConfig(network="set", seed=4))
     b = HPPOAgent(3 * M + M * K + 1, M, K, P, HPPOConfig(network="set", seed=4))
     assert torch.equal(torch.random.get_rng_state(), torch_state)
-    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values(), strict=True):
-        assert torch.equal(x, y), name
+    assert_same_weights(a, b)
 
 
 def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
@@ -192,8 +196,7 @@ def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
         loaded.act(trained.states, greedy=True), agent.act(trained.states, greedy=True)
     )
     resumed = HPPOAgent.load_training_state(agent.save_training_state(tmp_path / "state.pt"))
-    for (name, x), y in zip(agent.state_dict().items(), resumed.state_dict().values(), strict=True):
-        assert torch.equal(x, y), name
+    assert_same_weights(agent, resumed)
     assert torch.equal(resumed.generator.get_state(), agent.generator.get_state())
     moments = resumed.power_level.actor_optimizer.state_dict()["state"]
     for key, value in agent.power_level.actor_optimizer.state_dict()["state"].items():
@@ -208,10 +211,7 @@ def test_files_saved_before_the_network_field_load_as_mlp(tmp_path: Path):
     torch.save(payload, old)
     loaded = HPPOAgent.load(old)
     assert loaded.config.network == "mlp"
-    for (name, x), y in zip(
-        HPPOAgent.load(PAPER_POLICY).state_dict().items(), loaded.state_dict().values(), strict=True
-    ):
-        assert torch.equal(x, y), name
+    assert_same_weights(HPPOAgent.load(PAPER_POLICY), loaded)
 
 
 def test_the_shipped_policy_is_the_set_network_and_the_papers_agent_beside_it():
