@@ -295,6 +295,33 @@ def test_same_seed_gives_identical_actions_and_parameters():
     )
 
 
+def test_two_torch_threads_update_both_levels_at_once_to_the_same_numbers(monkeypatch):
+    import threading
+
+    import racooper_sumo.rl.ppo as ppo
+
+    update, threads = ppo.ppo_update, []
+
+    def recording_update(*args, **kwargs):
+        threads.append(threading.current_thread() is threading.main_thread())
+        return update(*args, **kwargs)
+
+    monkeypatch.setattr(ppo, "ppo_update", recording_update)
+    torch.set_num_threads(2)  # the fixture restores one thread
+    together = new_agent()
+    stats_together = train_hppo(together, toy_vec_env(4), total_episodes=32)
+    # Two updates, each with one level's update on a second thread (the order is either).
+    assert sorted(threads) == [False, False, True, True]
+    monkeypatch.setattr(ppo.torch, "get_num_threads", lambda: 1)
+    threads.clear()
+    alone = new_agent()
+    stats_alone = train_hppo(alone, toy_vec_env(4), total_episodes=32)
+    assert threads == [True] * 4
+    assert_same_parameters(together, alone)
+    assert stats_together == stats_alone
+    assert torch.equal(together.generator.get_state(), alone.generator.get_state())
+
+
 def test_save_load_round_trip_gives_identical_greedy_actions(tmp_path: Path):
     agent = new_agent()
     train_hppo(agent, toy_vec_env(4), total_episodes=32)

@@ -32,7 +32,8 @@ the global torch and numpy RNGs are never read. Vector-environment resets are se
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -345,36 +346,23 @@ def train_hppo(
         adv_rb, ret_rb = level_gae(batch, batch.value_rb, batch.boot_rb, cut_rb, cfg)
         adv_power, ret_power = level_gae(batch, batch.value_power, batch.boot_power, cut_power, cfg)
 
-        # 3. RB level update on its own transitions (s_eta, a_eta).
+        # 3-4. Each level's update on its own transitions, (s_eta, a_eta) and (s_p, a_p).
         real = torch.from_numpy(~batch.waiting.reshape(-1))
 
         def rows(t: torch.Tensor, real: torch.Tensor = real) -> torch.Tensor:
             """[T, N, ...] -> the real steps' rows, [steps, ...] (waiting rows left out)."""
             return t.flatten(0, 1)[real]
 
-        rb_stats = ppo_update(
-            rb_level,
-            states=rows(batch.s_eta),
-            actions=rows(batch.rb),
-            old_log_probs=rows(batch.logp_rb),
-            advantages=rows(adv_rb),
-            returns=rows(ret_rb),
-            old_values=rows(batch.value_rb),
-            cfg=cfg,
-            generator=gen,
-        )
-
-        # 4. Power level update on its own transitions (s_p, a_p), independently.
-        power_stats = ppo_update(
-            power_level,
-            states=rows(batch.s_p),
-            actions=rows(batch.power),
-            old_log_probs=rows(batch.logp_power),
-            advantages=rows(adv_power),
-            returns=rows(ret_power),
-            old_values=rows(batch.value_power),
-            cfg=cfg,
-            generator=gen,
+        rb_batch = LevelBatch(
+            rows(batch.s_eta), rows(batch.rb), rows(batch.logp_rb), rows(adv_rb),
+            rows(ret_rb), rows(batch.value_rb),
+        )  # fmt: skip
+        power_batch = LevelBatch(
+            rows(batch.s_p), rows(batch.power), rows(batch.logp_power), rows(adv_power),
+            rows(ret_power), rows(batch.value_power),
+        )  # fmt: skip
+        rb_stats, power_stats = update_levels(
+            (rb_level, power_level), (rb_batch, power_batch), cfg, gen
         )
 
         # 5. Logging.
@@ -417,6 +405,46 @@ def level_gae(
     return torch.from_numpy(gae.advantages).float(), torch.from_numpy(gae.returns).float()
 
 
+class LevelBatch(NamedTuple):
+    """One level's transitions of a rollout, the real steps' rows only."""
+
+    states: torch.Tensor
+    actions: torch.Tensor
+    old_log_probs: torch.Tensor
+    advantages: torch.Tensor
+    returns: torch.Tensor
+    old_values: torch.Tensor
+
+
+def minibatch_orders(size: int, cfg: HPPOConfig, generator: torch.Generator) -> list[torch.Tensor]:
+    """One permutation of a level's ``size`` rows per epoch, drawn from ``generator``."""
+    return [torch.randperm(size, generator=generator) for _ in range(cfg.update_epochs)]
+
+
+def update_levels(
+    levels: tuple[PPOLevel, PPOLevel],
+    batches: tuple[LevelBatch, LevelBatch],
+    cfg: HPPOConfig,
+    generator: torch.Generator,
+) -> tuple[LevelStats, LevelStats]:
+    """Both levels' PPO updates: the RB level's minibatch orders are drawn first, then the
+    power level's, as two updates one after the other would draw them. The levels share no
+    parameter, optimiser or tensor, so with more than one torch thread they run on two
+    threads at once (their matrix products release the GIL); every number is the same either
+    way."""
+    orders = [minibatch_orders(len(batch.states), cfg, generator) for batch in batches]
+    jobs = [
+        (level, *batch, cfg, generator, order)
+        for level, batch, order in zip(levels, batches, orders, strict=True)
+    ]
+    if torch.get_num_threads() < 2:
+        return ppo_update(*jobs[0]), ppo_update(*jobs[1])
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        power = pool.submit(ppo_update, *jobs[1])
+        rb = ppo_update(*jobs[0])
+        return rb, power.result()
+
+
 def ppo_update(
     level: PPOLevel,
     states: torch.Tensor,
@@ -427,11 +455,15 @@ def ppo_update(
     old_values: torch.Tensor,
     cfg: HPPOConfig,
     generator: torch.Generator,
+    orders: Sequence[torch.Tensor] | None = None,
 ) -> LevelStats:
-    """Clipped-surrogate actor (Eq. 22) and MSE critic (Eq. 23) epochs over one level's batch."""
+    """Clipped-surrogate actor (Eq. 22) and MSE critic (Eq. 23) epochs over one level's batch,
+    each epoch's minibatches in the order of ``orders`` (one permutation an epoch), drawn from
+    ``generator`` when not given."""
     totals: list[torch.Tensor] = []
-    for _ in range(cfg.update_epochs):
-        order = torch.randperm(len(states), generator=generator)
+    if orders is None:
+        orders = minibatch_orders(len(states), cfg, generator)
+    for order in orders:
         for index in torch.tensor_split(order, cfg.num_minibatches):
             if index.numel() == 0:
                 continue
