@@ -39,7 +39,7 @@ those of one thread doing everything in turn, at the same torch thread count.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -252,42 +252,20 @@ def train_hppo(
     if not (isinstance(total_episodes, int) and total_episodes >= 0):
         raise ValueError(f"total_episodes={total_episodes!r} must be a whole number >= 0")
     check_vector_env(vec_env, agent.dims)
-    if agent._in_flight is None or agent._in_flight.env is not vec_env:
-        seed = [agent.config.seed, agent.env_resets]
-        obs, _ = vec_env.reset(seed=int(np.random.SeedSequence(seed).generate_state(1)[0]))
-        agent.env_resets += 1
-        num_envs = int(vec_env.num_envs)
-        agent._in_flight = InFlight(vec_env, obs_batch(obs, num_envs, agent.obs_dim), agent)
-
-    history: list[UpdateStats] = []
-    # With more than one torch thread, a second thread takes the work that no draw or action
-    # waits for: the critics' values of a step, one level's update (every number the same).
-    pool = ThreadPoolExecutor(max_workers=1) if torch.get_num_threads() > 1 else None
-    try:
-        _train_until(agent, vec_env, total_episodes, on_update, on_episode, history, pool)
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    return history
-
-
-def _train_until(
-    agent: HPPOAgent,
-    vec_env: Any,
-    total_episodes: int,
-    on_update: Callable[[UpdateStats], None] | None,
-    on_episode: Callable[[EpisodeRecord], None] | None,
-    history: list[UpdateStats],
-    pool: ThreadPoolExecutor | None,
-) -> None:
-    """`train_hppo`'s loop: rollouts and updates until ``total_episodes``, each update's
-    stats appended to ``history``."""
     cfg = agent.config
     gen = agent.generator
     num_envs = int(vec_env.num_envs)
     rb_level, power_level = agent.rb_level, agent.power_level
     num_rbs, obs_dim = agent.num_rbs, agent.obs_dim
+
+    if agent._in_flight is None or agent._in_flight.env is not vec_env:
+        reset_seed = int(np.random.SeedSequence([cfg.seed, agent.env_resets]).generate_state(1)[0])
+        obs, _ = vec_env.reset(seed=reset_seed)
+        agent.env_resets += 1
+        agent._in_flight = InFlight(vec_env, obs_batch(obs, num_envs, obs_dim), agent)
     flight = agent._in_flight
+
+    history: list[UpdateStats] = []
     while agent.episodes_done < total_episodes:
         # 1. Rollout: step every sub-environment until enough episodes have finished.
         buf = flight.rollout
@@ -312,13 +290,12 @@ def _train_until(
                 buf.power[step] = power
                 buf.logp_rb[step] = log_prob(rb_logits, rb)
                 buf.logp_power[step] = log_prob(power_logits, power)
-            # The critics' values of this step do not change its actions: on a second thread
-            # they are computed while the environment steps.
-            values = _beside(pool, _critic_values, rb_level, power_level, s_eta, s_p)
+                buf.value_rb[step] = rb_level.value(s_eta)
+                buf.value_power[step] = power_level.value(s_p)
+
             next_obs, rewards, terminated, truncated, infos = vec_env.step(
                 torch.cat([rb, power], dim=1).numpy()
             )
-            buf.value_rb[step], buf.value_power[step] = values.result()
             # Copies: a vector env may overwrite its arrays on its next step.
             flight.obs.numpy()[...] = obs_batch(next_obs, num_envs, obs_dim)
             buf.rewards[step] = np.reshape(rewards, num_envs)
@@ -391,7 +368,7 @@ def _train_until(
             rows(ret_power), rows(batch.value_power),
         )  # fmt: skip
         rb_stats, power_stats = update_levels(
-            (rb_level, power_level), (rb_batch, power_batch), cfg, gen, pool
+            (rb_level, power_level), (rb_batch, power_batch), cfg, gen
         )
 
         # 5. Logging.
@@ -407,6 +384,7 @@ def _train_until(
         history.append(stats)
         if on_update is not None:
             on_update(stats)
+    return history
 
 
 def level_gae(
@@ -454,36 +432,23 @@ def update_levels(
     batches: tuple[LevelBatch, LevelBatch],
     cfg: HPPOConfig,
     generator: torch.Generator,
-    pool: ThreadPoolExecutor | None = None,
 ) -> tuple[LevelStats, LevelStats]:
     """Both levels' PPO updates: the RB level's minibatch orders are drawn first, then the
     power level's, as two updates one after the other would draw them. The levels share no
-    parameter, optimiser or tensor, so given a ``pool`` the power level's runs on its thread
-    while the RB level's runs here (their matrix products release the GIL); every number is
-    the same either way."""
+    parameter, optimiser or tensor, so with more than one torch thread they run on two
+    threads at once (their matrix products release the GIL); every number is the same either
+    way."""
     orders = [minibatch_orders(len(batch.states), cfg, generator) for batch in batches]
     jobs = [
         (level, *batch, cfg, generator, order)
         for level, batch, order in zip(levels, batches, orders, strict=True)
     ]
-    power = _beside(pool, ppo_update, *jobs[1])
-    return ppo_update(*jobs[0]), power.result()
-
-
-@torch.no_grad()
-def _critic_values(
-    rb_level: PPOLevel, power_level: PPOLevel, s_eta: torch.Tensor, s_p: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor]:
-    return rb_level.value(s_eta), power_level.value(s_p)
-
-
-def _beside(pool: ThreadPoolExecutor | None, function: Callable, *args: Any) -> Future:
-    """``function(*args)`` on ``pool``'s thread, or here and now when there is no pool."""
-    if pool is not None:
-        return pool.submit(function, *args)
-    done: Future = Future()
-    done.set_result(function(*args))
-    return done
+    if torch.get_num_threads() < 2:
+        return ppo_update(*jobs[0]), ppo_update(*jobs[1])
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        power = pool.submit(ppo_update, *jobs[1])
+        rb = ppo_update(*jobs[0])
+        return rb, power.result()
 
 
 def ppo_update(
