@@ -29,11 +29,10 @@ Randomness: the agent's one ``torch.Generator`` draws every action and minibatch
 the global torch and numpy RNGs are never read. Vector-environment resets are seeded from
 (seed, number of resets so far).
 
-Threads: with more than one torch thread, a second Python thread computes each step's critic
-values while the environment steps, and runs the power level's update beside the RB level's
-(each level's minibatch orders drawn first, in the order one update after the other draws
-them). Nothing that draws from the generator or chooses an action moves, so the numbers are
-those of one thread doing everything in turn, at the same torch thread count.
+Threads: with more than one torch thread, a second Python thread runs the power level's
+update beside the RB level's (each level's minibatch orders drawn first, in the order one
+update after the other draws them). Nothing that draws from the generator moves, so the
+numbers are those of one thread doing everything in turn, at the same torch thread count.
 """
 
 from __future__ import annotations
