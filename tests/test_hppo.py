@@ -11,6 +11,7 @@ import pytest
 import torch
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from same_weights import assert_same_parameters, parameters
 
 from racooper_sumo.config import ConfigError
 from racooper_sumo.rl.allocators import NO_RB, Allocation
@@ -157,17 +158,6 @@ def episode_obs() -> np.ndarray:
         obs, *_ = env.step(env.action_space.sample())
         rows.append(obs)
     return np.stack(rows)
-
-
-def parameters(agent: HPPOAgent) -> dict[str, torch.Tensor]:
-    return {name: value.detach().clone() for name, value in agent.state_dict().items()}
-
-
-def assert_same_parameters(a: HPPOAgent, b: HPPOAgent, atol: float = 0.0) -> None:
-    pa, pb = parameters(a), parameters(b)
-    assert pa.keys() == pb.keys()
-    for name in pa:
-        torch.testing.assert_close(pa[name], pb[name], rtol=0.0, atol=atol, msg=name)
 
 
 # --- GAE -------------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 from grid32 import QUICK_TOML
+from same_weights import assert_same_parameters
 
 from racooper_sumo.cli import main
 from racooper_sumo.config import ConfigError
@@ -35,11 +36,6 @@ def single_torch_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
-
-
-def assert_same_weights(a: HPPOAgent, b: HPPOAgent) -> None:
-    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values(), strict=True):
-        assert torch.equal(x, y), name
 
 
 class Trained(NamedTuple):
@@ -185,7 +181,7 @@ def test_set_agent_draws_nothing_from_the_global_rngs():
     a = HPPOAgent(3 * M + M * K + 1, M, K, P, HPPOConfig(network="set", seed=4))
     b = HPPOAgent(3 * M + M * K + 1, M, K, P, HPPOConfig(network="set", seed=4))
     assert torch.equal(torch.random.get_rng_state(), torch_state)
-    assert_same_weights(a, b)
+    assert_same_parameters(a, b)
 
 
 def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
@@ -196,7 +192,7 @@ def test_set_agent_checkpoints_round_trip(trained, tmp_path: Path):
         loaded.act(trained.states, greedy=True), agent.act(trained.states, greedy=True)
     )
     resumed = HPPOAgent.load_training_state(agent.save_training_state(tmp_path / "state.pt"))
-    assert_same_weights(agent, resumed)
+    assert_same_parameters(agent, resumed)
     assert torch.equal(resumed.generator.get_state(), agent.generator.get_state())
     moments = resumed.power_level.actor_optimizer.state_dict()["state"]
     for key, value in agent.power_level.actor_optimizer.state_dict()["state"].items():
@@ -211,7 +207,7 @@ def test_files_saved_before_the_network_field_load_as_mlp(tmp_path: Path):
     torch.save(payload, old)
     loaded = HPPOAgent.load(old)
     assert loaded.config.network == "mlp"
-    assert_same_weights(HPPOAgent.load(PAPER_POLICY), loaded)
+    assert_same_parameters(HPPOAgent.load(PAPER_POLICY), loaded)
 
 
 def test_the_shipped_policy_is_the_set_network_and_the_papers_agent_beside_it():
