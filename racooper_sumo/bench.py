@@ -226,14 +226,19 @@ class TrainingFigures(NamedTuple):
 
     steps_per_s: float
     """Environment steps per second, PPO updates included."""
+    env_share: float
+    """Inside the vector env's ``step`` (and the first reset)."""
     period_share: float
-    """`CollaborativePeriods.step`: rates, selection, fusion, heads, L_det, reward."""
+    """`CollaborativePeriods.step`: rates, selection, fusion, heads, L_det, reward (NaN
+    where the envs step in worker processes)."""
     start_share: float
-    """Episode starts: the frame, its channel draws, `CollaborativePeriods.start`."""
-    env_other_share: float
-    """The rest of the environment's steps (observations, autoreset bookkeeping)."""
-    learner_share: float
-    """Outside the environment: acting, GAE and the PPO updates."""
+    """Episode starts: the frame, its channel draws, `CollaborativePeriods.start` (NaN
+    where the envs step in worker processes)."""
+
+    @property
+    def learner_share(self) -> float:
+        """Outside the environment: acting, GAE and the PPO updates."""
+        return 1.0 - self.env_share
 
 
 def training_figures(
@@ -243,34 +248,39 @@ def training_figures(
     episodes: int = 200,
     frames: int = 64,
     network: str = "mlp",
+    env_workers: int = 1,
 ) -> TrainingFigures:
     """HPPO (the shipped preset, actors and critics ``network``) trained for ``episodes``
-    episodes on ``frames`` frames of a recording (all of them, if it has fewer), their
-    encodings cached by a first run; the second run is timed."""
+    episodes on ``frames`` frames of a recording (all of them, if it has fewer), the envs in
+    ``env_workers`` processes (`rl.sharded`). A first run as long plays the same frames, so
+    every process has their encodings cached; the second run is timed."""
     from racooper_sumo.perception.datasets import V2XSimDataset
-    from racooper_sumo.rl.env import BatchedRACooperEnv
     from racooper_sumo.rl.hppo import DEFAULT_PRESET, HPPOAgent, hppo_preset, train_hppo
+    from racooper_sumo.rl.sharded import training_env
 
     frames = min(frames, len(V2XSimDataset(source)))
-    env = BatchedRACooperEnv(envs, config, source=source, indices=range(frames))
+    env = training_env(envs, config, source, env_workers, indices=range(frames))
     seconds = {"step": 0.0, "period": 0.0, "start": 0.0}
 
     def timed(name: str, function: Callable) -> Callable:
-        def call(*args):
+        def call(*args, **kwargs):
             start = time.perf_counter()
-            result = function(*args)
+            result = function(*args, **kwargs)
             seconds[name] += time.perf_counter() - start
             return result
 
         return call
 
     env.step = timed("step", env.step)
-    env.periods.step = timed("period", env.periods.step)
-    env._start = timed("start", env._start)
-    train_hppo(  # warm-up: encodes the frames
+    env.reset = timed("step", env.reset)
+    in_process = hasattr(env, "periods")
+    if in_process:
+        env.periods.step = timed("period", env.periods.step)
+        env._start = timed("start", env._start)
+    train_hppo(  # warm-up: encodes the frames the timed run plays
         HPPOAgent.from_spaces(env.single_observation_space, env.single_action_space),
         env,
-        max(frames, envs),
+        max(frames, envs, episodes),
     )
     agent = HPPOAgent.from_spaces(
         env.single_observation_space,
@@ -282,14 +292,12 @@ def training_figures(
     train_hppo(agent, env, episodes)
     total = time.perf_counter() - start
     env.close()
-    # Episode starts run inside env.step (autoreset) and once at the first reset.
-    in_env = max(seconds["step"], seconds["period"] + seconds["start"])
+    unknown = float("nan")
     return TrainingFigures(
         steps_per_s=agent.env_steps / total,
-        period_share=seconds["period"] / total,
-        start_share=seconds["start"] / total,
-        env_other_share=(in_env - seconds["period"] - seconds["start"]) / total,
-        learner_share=1.0 - in_env / total,
+        env_share=seconds["step"] / total,
+        period_share=seconds["period"] / total if in_process else unknown,
+        start_share=seconds["start"] / total if in_process else unknown,
     )
 
 
@@ -316,15 +324,30 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
         rate = env_steps_per_s(config, source, envs)
         episodes_h = rate * 3600 / per_episode
         print(f"env: {envs:>2} envs: {rate:,.0f} steps/s = {episodes_h:,.0f} episodes/h")
-    for network, envs in (("mlp", 1), ("mlp", 10), ("set", 1), ("set", 10)):
-        train = training_figures(config, source, envs, network=network)
+    for network, envs, workers in TRAINING_BENCHES:
+        train = training_figures(config, source, envs, network=network, env_workers=workers)
+        where = f"{workers} env processes" if workers > 1 else "envs in the learner's process"
+        shares = f"envs {100 * train.env_share:.0f}%"
+        if workers == 1:
+            shares += (
+                f" (period steps {100 * train.period_share:.0f}%, episode starts "
+                f"{100 * train.start_share:.0f}%)"
+            )
         print(
-            f"train: {network} network, {envs:>2} envs: {train.steps_per_s:,.0f} steps/s = "
-            f"{train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO updates; "
-            f"time: period steps {100 * train.period_share:.0f}%, episode starts "
-            f"{100 * train.start_share:.0f}%, rest of env {100 * train.env_other_share:.0f}%, "
-            f"acting + learning {100 * train.learner_share:.0f}%"
+            f"train: {network} network, {envs:>2} envs, {where}: {train.steps_per_s:,.0f} "
+            f"steps/s = {train.steps_per_s * 3600 / per_episode:,.0f} episodes/h with the PPO "
+            f"updates; time: {shares}, acting + learning {100 * train.learner_share:.0f}%"
         )
+
+
+TRAINING_BENCHES = (
+    ("mlp", 1, 1),
+    ("mlp", 10, 1),
+    ("set", 1, 1),
+    ("set", 10, 1),
+    ("set", 10, 2),
+)
+"""The ``train:`` lines of ``bench --data``: (network, envs, env processes)."""
 
 
 CITY_RSU_COUNTS = (1, 4, 9)

@@ -285,7 +285,8 @@ def test_same_seed_gives_identical_actions_and_parameters():
     )
 
 
-def test_two_torch_threads_update_both_levels_at_once_to_the_same_numbers(monkeypatch):
+@pytest.mark.parametrize("torch_threads", [1, 2])
+def test_two_cores_update_both_levels_at_once_to_the_same_numbers(monkeypatch, torch_threads):
     import threading
 
     import racooper_sumo.rl.ppo as ppo
@@ -297,12 +298,13 @@ def test_two_torch_threads_update_both_levels_at_once_to_the_same_numbers(monkey
         return update(*args, **kwargs)
 
     monkeypatch.setattr(ppo, "ppo_update", recording_update)
-    torch.set_num_threads(2)  # the fixture restores one thread
+    monkeypatch.setattr(ppo, "cores_available", lambda: 2)
+    torch.set_num_threads(torch_threads)  # the fixture restores one thread
     together = new_agent()
     stats_together = train_hppo(together, toy_vec_env(4), total_episodes=32)
     # Two updates, each with one level's update on a second thread (the order is either).
     assert sorted(threads) == [False, False, True, True]
-    monkeypatch.setattr(ppo.torch, "get_num_threads", lambda: 1)
+    monkeypatch.setattr(ppo, "cores_available", lambda: 1)
     threads.clear()
     alone = new_agent()
     stats_alone = train_hppo(alone, toy_vec_env(4), total_episodes=32)

@@ -157,7 +157,7 @@ def test_bench_training_figure_on_fewer_frames_than_it_asks_for(quick_config, tw
     from racooper_sumo.bench import training_figures
 
     figures = training_figures(quick_config, two_scene_recording, envs=2, episodes=2)
-    assert figures.steps_per_s > 0 and sum(figures[1:]) == pytest.approx(1.0)
+    assert figures.steps_per_s > 0 and 0 < figures.env_share < 1
 
 
 def test_frame_source_refuses_frames_past_the_last(one_scene_recording, untrained_detector_path):

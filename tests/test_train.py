@@ -49,11 +49,13 @@ def test_hppo_training_validates_checkpoints_and_resumes(
     assert len(pd.read_csv(logs / "validation.csv")) == 3
 
 
+@pytest.mark.parametrize("env_workers", [1, 2])
 def test_resumed_training_reproduces_an_uninterrupted_run_exactly(
-    quick_config, tiny_recording, untrained_detector_path, tmp_path
+    quick_config, tiny_recording, untrained_detector_path, tmp_path, env_workers
 ):
     split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
     kwargs = dict(
+        env_workers=env_workers,
         num_envs=2,
         val_every=4,
         hppo=HPPOConfig(hidden_sizes=(16,), update_every_episodes=2, seed=1),
@@ -158,10 +160,22 @@ def test_training_benchmark_accounts_for_the_whole_run(quick_config, tiny_record
     figures = training_figures(
         quick_config, tiny_recording, envs=2, episodes=4, frames=4, network=network
     )
-    shares = figures[1:]
     assert figures.steps_per_s > 0
-    assert all(share >= 0 for share in shares) and sum(shares) == pytest.approx(1.0)
-    assert figures.period_share > 0 and figures.start_share > 0 and figures.learner_share > 0
+    assert 0 < figures.env_share < 1 and figures.learner_share == 1 - figures.env_share
+    assert figures.period_share > 0 and figures.start_share > 0
+    assert figures.period_share + figures.start_share <= figures.env_share
+
+
+def test_training_benchmark_with_env_workers(quick_config, tiny_recording):
+    """With the envs in worker processes the figure times the run; the parts inside the
+    workers are not known here."""
+    from racooper_sumo.bench import training_figures
+
+    figures = training_figures(
+        quick_config, tiny_recording, envs=2, episodes=4, frames=4, network="set", env_workers=2
+    )
+    assert figures.steps_per_s > 0 and 0 < figures.env_share < 1
+    assert np.isnan(figures.period_share) and np.isnan(figures.start_share)
 
 
 @pytest.mark.parametrize(

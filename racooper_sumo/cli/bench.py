@@ -45,7 +45,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--seconds", type=finite_float, default=2.0, help="time budget per figure [s] (default 2)"
     )
     bench.add_argument("--data", type=Path, help="recording to time environment steps on")
-    bench.add_argument("--threads", type=positive_int, default=2, help="torch threads (2)")
+    bench.add_argument(
+        "--threads", type=positive_int, default=1, help="torch threads (1, as `train` runs)"
+    )
     bench.add_argument(
         "--channel-only", action="store_true", help="skip the perception and env figures"
     )

@@ -17,6 +17,10 @@ from racooper_sumo.cli.arguments import (
 from racooper_sumo.cli.output import check_output_file
 from racooper_sumo.config import REWARD_KINDS
 
+DEFAULT_ENV_WORKERS = 2
+"""Processes a recording's training envs are stepped in (`rl.sharded`): one a core of a
+2-core laptop; the learner's process waits while they step."""
+
 
 def _hppo_config(args: argparse.Namespace, seed: int):
     """HPPOConfig of ``--preset``, then ``--entropy-coef``, then every ``--hppo FIELD=VALUE``."""
@@ -44,10 +48,20 @@ def _hppo_config(args: argparse.Namespace, seed: int):
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    import torch
+
+    # One torch thread: the fastest here (the second core runs the power level's update and
+    # an env worker), and the same seed gives the same weights on every machine.
+    torch.set_num_threads(args.threads)
     config = sim_config(args)
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    if args.env_workers is not None and args.env_workers > args.envs:
+        raise ValueError(
+            f"--env-workers {args.env_workers} with --envs {args.envs}: each worker steps at "
+            f"least one env; pass --env-workers <= {args.envs}"
+        )
     if args.data is not None and args.episodes < args.envs:
         raise ValueError(
             f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
@@ -63,6 +77,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     check_output_file(out, "--out")
     if args.data is None or names_city(config.traffic.rsu_junction):
         return _train_city(args, config, hppo, out, log_dir)
+    if args.env_workers is not None and args.algo == "flat_ppo":
+        raise ValueError("--env-workers: flat PPO trains its envs in this process; drop it")
+    env_workers = args.env_workers or min(DEFAULT_ENV_WORKERS, args.envs)
     if args.cities != 1 or args.backend is not None or args.ray_address is not None:
         raise ValueError(
             "--cities, --backend and --ray-address spread a city's rollouts over Ray workers; "
@@ -93,7 +110,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         return 0
     print(
         f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
-        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs, reward "
+        f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs in "
+        f"{env_workers} process{'es' if env_workers > 1 else ''}, reward "
         f"{config.reward.kind}), validating on "
         f"{len(split.val)} frames every {args.val_every} episodes"
     )
@@ -110,6 +128,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         hppo=hppo,
         resume=args.resume,
         detector_path=args.weights,
+        env_workers=env_workers,
     )
     print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
@@ -133,6 +152,11 @@ def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
         )
     if args.algo != "hppo":
         raise ValueError(f"--algo {args.algo} with --rsu-junction {spec}: a city trains hppo")
+    if args.env_workers is not None:
+        raise ValueError(
+            "--env-workers splits a recording's envs; a city's RSUs step in one SUMO run "
+            "(spread cities with --cities and --backend ray): drop it"
+        )
     rsus = check_net_rsus(args.net, spec)
     backend = backend_of(args)
     if backend == "local" and args.cities != 1:
@@ -195,6 +219,19 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     )
     train.add_argument(
         "--envs", type=positive_int, default=10, help="batched envs (10; a city: one per RSU)"
+    )
+    train.add_argument(
+        "--env-workers",
+        type=positive_int,
+        help=f"HPPO on a recording: processes the envs are stepped in, a core each "
+        f"({DEFAULT_ENV_WORKERS}, at most --envs; 1: in this process). The same seed gives the "
+        "same weights at the same count",
+    )
+    train.add_argument(
+        "--threads",
+        type=positive_int,
+        default=1,
+        help="torch threads of the training process (1)",
     )
     train.add_argument(
         "--val-periods",

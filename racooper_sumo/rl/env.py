@@ -365,10 +365,25 @@ class BatchedRACooperEnv:
         indices: Sequence[int] | None = None,
         seed: int | None = None,
         detector=None,
+        shard_of: tuple[int, int] | None = None,
     ) -> None:
         self.config = config or SimConfig()
         config = self.config
         self.num_envs = num_envs
+        first, total = shard_of if shard_of is not None else (0, num_envs)
+        if not 0 <= first <= total - num_envs:
+            raise ValueError(
+                f"shard_of={shard_of!r}: environments {first}..{first + num_envs - 1} do not "
+                f"lie among {total}; pass (first, total) with first + num_envs <= total"
+            )
+        if shard_of is not None and _is_live(source):
+            raise ValueError(
+                f"shard_of with source {source!r}: live environments share one SUMO run and "
+                "cannot be split; shard a recording's environments"
+            )
+        self.shard_of = (first, total)
+        """(first, total): these are environments first.. of a vector of total, each with the
+        frames and random streams it has there (`rl.sharded`)."""
         self.detector = detector or load_detector(detector_path, config.perception, config.features)
         m, k = config.channel.num_links, config.channel.num_rbs
         p = len(config.channel.power_levels_dbm)
@@ -395,6 +410,7 @@ class BatchedRACooperEnv:
     def reseed(self, seed: int) -> None:
         """Restart every random stream and frame sequence from ``seed`` (one SeedSequence)."""
         config = self.config
+        first, total = self.shard_of
         frame_seq, channel_seq = np.random.SeedSequence(seed).spawn(2)
         if _is_live(self.source):
             net = BUNDLED_NET if str(self.source) == "live" else Path(self.source)
@@ -415,13 +431,13 @@ class BatchedRACooperEnv:
                     config, Path(self.source), self.detector, self.indices
                 )
             frames = self._recorded
-            total = len(frames.indices)
+            length = len(frames.indices)
             self.sources = [
-                _Cursor(frames, (i * total) // self.num_envs) for i in range(self.num_envs)
+                _Cursor(frames, (i * length) // total) for i in range(first, first + self.num_envs)
             ]
         self.channels = [
             V2IChannel(config.channel, config.timing.substep_s, np.random.default_rng(seq))
-            for seq in channel_seq.spawn(self.num_envs)
+            for seq in channel_seq.spawn(total)[first : first + self.num_envs]
         ]
 
     def _start(self, env_ids: Sequence[int]) -> None:

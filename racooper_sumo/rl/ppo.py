@@ -29,14 +29,17 @@ Randomness: the agent's one ``torch.Generator`` draws every action and minibatch
 the global torch and numpy RNGs are never read. Vector-environment resets are seeded from
 (seed, number of resets so far).
 
-Threads: with more than one torch thread, a second Python thread runs the power level's
-update beside the RB level's (each level's minibatch orders drawn first, in the order one
-update after the other draws them). Nothing that draws from the generator moves, so the
-numbers are those of one thread doing everything in turn, at the same torch thread count.
+Threads: on a machine with more than one CPU core for the process, a second Python thread
+runs the power level's update beside the RB level's (each level's minibatch orders drawn
+first, in the order one update after the other draws them), whatever torch's thread count.
+Nothing that draws from the generator moves, so the numbers are those of one thread doing
+everything in turn, at the same torch thread count. With one torch thread a level's
+operators run on the thread that calls them, so the two levels take a core each.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
@@ -426,6 +429,13 @@ def minibatch_orders(size: int, cfg: HPPOConfig, generator: torch.Generator) -> 
     return [torch.randperm(size, generator=generator) for _ in range(cfg.update_epochs)]
 
 
+def cores_available() -> int:
+    """CPU cores this process may run on (its affinity where the platform tells it)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def update_levels(
     levels: tuple[PPOLevel, PPOLevel],
     batches: tuple[LevelBatch, LevelBatch],
@@ -434,15 +444,15 @@ def update_levels(
 ) -> tuple[LevelStats, LevelStats]:
     """Both levels' PPO updates: the RB level's minibatch orders are drawn first, then the
     power level's, as two updates one after the other would draw them. The levels share no
-    parameter, optimiser or tensor, so with more than one torch thread they run on two
-    threads at once (their matrix products release the GIL); every number is the same either
-    way."""
+    parameter, optimiser or tensor, so where the process has two cores (`cores_available`)
+    they run on two threads at once (their operators release the GIL); every number is the
+    same either way."""
     orders = [minibatch_orders(len(batch.states), cfg, generator) for batch in batches]
     jobs = [
         (level, *batch, cfg, generator, order)
         for level, batch, order in zip(levels, batches, orders, strict=True)
     ]
-    if torch.get_num_threads() < 2:
+    if cores_available() < 2:
         return ppo_update(*jobs[0]), ppo_update(*jobs[1])
     with ThreadPoolExecutor(max_workers=1) as pool:
         power = pool.submit(ppo_update, *jobs[1])

@@ -31,6 +31,7 @@ from racooper_sumo.rl.policies import (
     spec_record,
 )
 from racooper_sumo.rl.ppo import train_hppo
+from racooper_sumo.rl.sharded import training_env
 
 # The shipped policies' paths live in rl.policies, which loads them; they stay importable from
 # here, where users and the tests have imported them.
@@ -84,12 +85,15 @@ def train_racooper(
     resume: bool = False,
     detector_path: Path | None = None,
     log: Callable[[str], None] = print,
+    env_workers: int = 1,
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
-    ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`)."""
+    ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`).
+    ``env_workers`` > 1 steps the training environments in as many processes
+    (`rl.sharded`; the same seed gives the same weights at the same count)."""
     check_resume(log_dir, resume)
-    train_env = BatchedRACooperEnv(
-        num_envs, config, source=data, detector_path=detector_path, indices=train_indices
+    train_env = training_env(
+        num_envs, config, data, env_workers, detector_path=detector_path, indices=train_indices
     )
     val_env = BatchedRACooperEnv(
         len(val_indices), config, source=data, detector=train_env.detector, indices=val_indices
