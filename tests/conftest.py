@@ -8,6 +8,18 @@ SCENARIO_DIR = Path(__file__).resolve().parents[1] / "sumo_scenarios" / "interse
 
 
 @pytest.fixture
+def single_torch_thread():
+    """One torch intra-op thread for the test (restored after): the fastest for these tiny
+    networks, immune to a busy machine, and the count `train` and the env workers run."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+@pytest.fixture
 def bundled_net() -> Path:
     """The bundled four-way intersection net (junction C at the origin)."""
     return SCENARIO_DIR / "intersection.net.xml"

@@ -41,13 +41,7 @@ FAST = HPPOConfig(
 )
 
 
-@pytest.fixture(autouse=True)
-def single_torch_thread():
-    """These MLPs are tiny: one intra-op thread is fastest, and immune to a busy machine."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("single_torch_thread")
 
 
 class ToyAllocationEnv(gymnasium.Env):

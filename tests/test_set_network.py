@@ -30,12 +30,7 @@ M, K, P = 4, 2, 3
 """The default channel: links, RBs, power levels."""
 
 
-@pytest.fixture(autouse=True)
-def single_torch_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("single_torch_thread")
 
 
 class Trained(NamedTuple):

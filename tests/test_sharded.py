@@ -9,19 +9,12 @@ import sys
 
 import numpy as np
 import pytest
-import torch
 
 from racooper_sumo.rl.env import BatchedRACooperEnv
 from racooper_sumo.rl.sharded import ShardedRACooperEnv, merge_infos, shard_sizes
 
-
-@pytest.fixture(autouse=True)
-def single_torch_thread():
-    """A worker runs one torch thread; the shards stepped here must too, to the same numbers."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("single_torch_thread")
+"""A worker runs one torch thread; the shards stepped here must too, to the same numbers."""
 
 
 def _run(env, actions):

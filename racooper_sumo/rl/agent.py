@@ -13,8 +13,8 @@ argmax of both levels (Section IV-D).
 Randomness: one ``torch.Generator`` seeded from ``HPPOConfig.seed`` initialises the networks and
 draws every action and minibatch permutation; the global torch and numpy RNGs are never read.
 Torch's intra-op thread count is the caller's choice; for networks this small one thread is
-usually fastest and immune to a busy machine (``torch.set_num_threads(1)``, as the tests do).
-"""
+fastest and immune to a busy machine (``torch.set_num_threads(1)``, as `train` and the tests
+do); the learner takes a second core for the other level's update (`rl.ppo`)."""
 
 from __future__ import annotations
 

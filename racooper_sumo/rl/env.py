@@ -122,6 +122,37 @@ def _recv(conn):
     return pickle.loads(conn.recv_bytes())
 
 
+def detector_message(detector) -> tuple:
+    """What a worker process needs to rebuild ``detector``: (perception, features, weights)."""
+    weights = {k: v.detach().cpu() for k, v in detector.state_dict().items()}
+    return detector.perception, detector.features, weights
+
+
+def detector_from_message(message: tuple):
+    """The frozen detector of a `detector_message`, in eval mode."""
+    from racooper_sumo.perception.model import BevDetector
+
+    perception, features, weights = message
+    detector = BevDetector(perception, features)
+    detector.load_state_dict(weights)
+    return detector.eval()
+
+
+def serve(conn, handle) -> None:
+    """A worker process's loop: answer each ``(command, argument)`` on ``conn`` with
+    ``("ok", handle(command, argument))`` until ``"close"``; an exception in ``handle`` is
+    answered ``("error", (its type's name, its message))`` for the parent to raise."""
+    while True:
+        command, argument = _recv(conn)
+        if command == "close":
+            return
+        try:
+            answer = ("ok", handle(command, argument))
+        except Exception as exc:  # reported in the parent, which raises it
+            answer = ("error", (type(exc).__name__, str(exc)))
+        _send(conn, answer)
+
+
 def live_worker_main(fd: int) -> None:
     """Entry of a worker process hosting one `LiveFrames` over the connection on ``fd``:
     libsumo runs one simulation per process, so a second live environment in a process gets
@@ -129,37 +160,29 @@ def live_worker_main(fd: int) -> None:
     import signal
     from multiprocessing.connection import Connection
 
-    from racooper_sumo.perception.model import BevDetector
-
     def _stop(signum: int, frame: object) -> None:
         raise SystemExit(128 + signum)  # through the finally below: SUMO closed, temp removed
 
     signal.signal(signal.SIGTERM, _stop)
     torch.set_num_threads(1)
     conn = Connection(fd)
-    config, net_path, perception, features, weights = _recv(conn)
-    detector = BevDetector(perception, features)
-    detector.load_state_dict(weights)
-    detector.eval()
+    config, net_path, *message = _recv(conn)
+    detector = detector_from_message(message)
     frames: LiveFrames | None = None
+
+    def handle(command: str, argument):
+        nonlocal frames
+        if command == "restart":
+            if frames is not None:
+                frames.close()
+            frames = LiveFrames(config, net_path, detector, argument)
+            return None
+        frame = frames.next()
+        encoded = tuple(t.numpy() for t in frame.encoded)
+        return [getattr(frame, name) for name in _PeriodFrame.__slots__], encoded
+
     try:
-        while True:
-            command, argument = _recv(conn)
-            if command == "close":
-                break
-            try:
-                if command == "restart":
-                    if frames is not None:
-                        frames.close()
-                    frames = LiveFrames(config, net_path, detector, argument)
-                    _send(conn, ("ok", None))
-                else:
-                    frame = frames.next()
-                    encoded = tuple(t.numpy() for t in frame.encoded)
-                    fields = [getattr(frame, name) for name in _PeriodFrame.__slots__]
-                    _send(conn, ("ok", (fields, encoded)))
-            except Exception as exc:  # reported in the parent, which raises it
-                _send(conn, ("error", f"{type(exc).__name__}: {exc}"))
+        serve(conn, handle)
     except (EOFError, KeyboardInterrupt):
         pass
     finally:
@@ -191,8 +214,7 @@ class LiveFramesWorker:
         )
         child.close()
         self._conn = Connection(parent.detach())
-        weights = {k: v.detach().cpu() for k, v in detector.state_dict().items()}
-        _send(self._conn, (config, Path(net_path), detector.perception, detector.features, weights))
+        _send(self._conn, (config, Path(net_path), *detector_message(detector)))
 
     def _call(self, command: str, argument=None):
         if self._process is None:
@@ -205,7 +227,7 @@ class LiveFramesWorker:
                 f"live frame worker (pid {self._process.pid}) ended unexpectedly"
             ) from None
         if status == "error":
-            raise RuntimeError(f"live frame worker: {payload}")
+            raise RuntimeError(f"live frame worker: {payload[0]}: {payload[1]}")
         return payload
 
     def restart(self, seed_seq: np.random.SeedSequence) -> None:

@@ -34,7 +34,14 @@ from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import load_detector
-from racooper_sumo.rl.env import BatchedRACooperEnv, _recv, _send
+from racooper_sumo.rl.env import (
+    BatchedRACooperEnv,
+    _recv,
+    _send,
+    detector_from_message,
+    detector_message,
+    serve,
+)
 
 
 def shard_sizes(num_envs: int, workers: int) -> list[int]:
@@ -47,8 +54,6 @@ def worker_main(fd: int) -> None:
     ``reset`` / ``step`` / ``close``."""
     import signal
 
-    from racooper_sumo.perception.model import BevDetector
-
     def _stop(signum: int, frame: object) -> None:
         raise SystemExit(128 + signum)
 
@@ -57,13 +62,9 @@ def worker_main(fd: int) -> None:
     conn = Connection(fd)
     env: BatchedRACooperEnv | None = None
     try:
-        num_envs, config, source, indices, seed, shard_of, perception, features, weights = _recv(
-            conn
-        )
+        num_envs, config, source, indices, seed, shard_of, *message = _recv(conn)
         try:
-            detector = BevDetector(perception, features)
-            detector.load_state_dict(weights)
-            detector.eval()
+            detector = detector_from_message(message)
             env = BatchedRACooperEnv(
                 num_envs, config, source=source, indices=indices, seed=seed,
                 detector=detector, shard_of=shard_of,
@@ -72,18 +73,8 @@ def worker_main(fd: int) -> None:
         except Exception as exc:  # reported in the parent, which raises it
             _send(conn, ("error", (type(exc).__name__, str(exc))))
             return
-        while True:
-            command, argument = _recv(conn)
-            if command == "close":
-                break
-            try:
-                if command == "reset":
-                    answer = env.reset(seed=argument)
-                else:
-                    answer = env.step(argument)
-                _send(conn, ("ok", answer))
-            except Exception as exc:
-                _send(conn, ("error", (type(exc).__name__, str(exc))))
+        commands = {"reset": env.reset, "step": env.step}
+        serve(conn, lambda command, argument: commands[command](argument))
     except (EOFError, KeyboardInterrupt):
         pass
     finally:
@@ -198,7 +189,6 @@ class ShardedRACooperEnv:
         self.detector = detector or load_detector(
             detector_path, self.config.perception, self.config.features
         )
-        weights = {k: v.detach().cpu() for k, v in self.detector.state_dict().items()}
         self._sizes = shard_sizes(num_envs, workers)
         seed = self.config.seed if seed is None else seed
         indices = list(indices) if indices is not None else None
@@ -210,7 +200,7 @@ class ShardedRACooperEnv:
                 worker.send(
                     (
                         size, self.config, Path(source), indices, seed, (first, num_envs),
-                        self.detector.perception, self.detector.features, weights,
+                        *detector_message(self.detector),
                     )
                 )  # fmt: skip
                 first += size
