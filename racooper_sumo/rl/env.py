@@ -138,6 +138,20 @@ def detector_from_message(message: tuple):
     return detector.eval()
 
 
+def close_worker(conn, process) -> None:
+    """Ask a worker process to close, wait for it (killing it after 10 s), drop ``conn``."""
+    try:
+        _send(conn, ("close", None))
+    except OSError:
+        pass
+    try:
+        process.wait(timeout=10)
+    except Exception:  # noqa: BLE001 (a stuck worker is killed)
+        process.kill()
+        process.wait()
+    conn.close()
+
+
 def serve(conn, handle) -> None:
     """A worker process's loop: answer each ``(command, argument)`` on ``conn`` with
     ``("ok", handle(command, argument))`` until ``"close"``; an exception in ``handle`` is
@@ -242,16 +256,7 @@ class LiveFramesWorker:
     def close(self) -> None:
         if self._process is None:
             return
-        try:
-            _send(self._conn, ("close", None))
-        except OSError:
-            pass
-        try:
-            self._process.wait(timeout=10)
-        except Exception:  # noqa: BLE001 (a stuck worker is killed)
-            self._process.kill()
-            self._process.wait()
-        self._conn.close()
+        close_worker(self._conn, self._process)
         self._process = None
 
     def __del__(self) -> None:

@@ -38,6 +38,7 @@ from racooper_sumo.rl.env import (
     BatchedRACooperEnv,
     _recv,
     _send,
+    close_worker,
     detector_from_message,
     detector_message,
     serve,
@@ -145,16 +146,7 @@ class _Worker:
         return f"environment worker (pid {self.process.pid}) ended unexpectedly"
 
     def close(self) -> None:
-        try:
-            _send(self.conn, ("close", None))
-        except OSError:
-            pass
-        try:
-            self.process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-        self.conn.close()
+        close_worker(self.conn, self.process)
 
 
 class ShardedRACooperEnv:
