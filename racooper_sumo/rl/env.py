@@ -138,6 +138,24 @@ def detector_from_message(message: tuple):
     return detector.eval()
 
 
+def spawn_worker(module: str, entry: str):
+    """A fresh interpreter (``python -c``, not a multiprocessing child: the caller's script
+    needs no ``__main__`` guard) running ``module.entry(fd)`` on one end of a socket pair.
+    Returns (its process, the pickling connection to it)."""
+    import socket
+    import subprocess
+    import sys
+    from multiprocessing.connection import Connection
+
+    parent, child = socket.socketpair()
+    code = f"from {module} import {entry}; {entry}({child.fileno()})"
+    process = subprocess.Popen(
+        [sys.executable, "-c", code], pass_fds=(child.fileno(),), close_fds=True
+    )
+    child.close()
+    return process, Connection(parent.detach())
+
+
 def close_worker(conn, process) -> None:
     """Ask a worker process to close, wait for it (killing it after 10 s), drop ``conn``."""
     try:
@@ -214,20 +232,7 @@ class LiveFramesWorker:
     """
 
     def __init__(self, config: SimConfig, net_path: Path, detector) -> None:
-        import socket
-        import subprocess
-        import sys
-        from multiprocessing.connection import Connection
-
-        parent, child = socket.socketpair()
-        code = (
-            f"from racooper_sumo.rl.env import live_worker_main; live_worker_main({child.fileno()})"
-        )
-        self._process = subprocess.Popen(
-            [sys.executable, "-c", code], pass_fds=(child.fileno(),), close_fds=True
-        )
-        child.close()
-        self._conn = Connection(parent.detach())
+        self._process, self._conn = spawn_worker("racooper_sumo.rl.env", "live_worker_main")
         _send(self._conn, (config, Path(net_path), *detector_message(detector)))
 
     def _call(self, command: str, argument=None):

@@ -20,9 +20,6 @@ ValueError, so the command line reports bad input in one line).
 
 from __future__ import annotations
 
-import socket
-import subprocess
-import sys
 from collections.abc import Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -36,12 +33,14 @@ from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.detector import load_detector
 from racooper_sumo.rl.env import (
     BatchedRACooperEnv,
+    _is_live,
     _recv,
     _send,
     close_worker,
     detector_from_message,
     detector_message,
     serve,
+    spawn_worker,
 )
 
 
@@ -115,13 +114,7 @@ class _Worker:
     """One shard's process and its connection."""
 
     def __init__(self) -> None:
-        parent, child = socket.socketpair()
-        code = f"from racooper_sumo.rl.sharded import worker_main; worker_main({child.fileno()})"
-        self.process = subprocess.Popen(
-            [sys.executable, "-c", code], pass_fds=(child.fileno(),), close_fds=True
-        )
-        child.close()
-        self.conn = Connection(parent.detach())
+        self.process, self.conn = spawn_worker("racooper_sumo.rl.sharded", "worker_main")
 
     def send(self, message: Any) -> None:
         try:
@@ -171,7 +164,7 @@ class ShardedRACooperEnv:
             raise ValueError(
                 f"workers={workers!r}: pass a whole number from 1 to the {num_envs} environments"
             )
-        if str(source) == "live" or Path(source).suffix == ".xml":
+        if _is_live(source):
             raise ValueError(
                 f"source {source!r}: live environments share one SUMO run and cannot be split "
                 "over workers; pass a recording, or one worker"
