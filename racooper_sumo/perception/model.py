@@ -194,6 +194,16 @@ class BevDetector(nn.Module):
         return self.confidence_from(self.heads(features))
 
 
+def _dilate(reach: Tensor) -> Tensor:
+    """The cells within one cell (3x3, 8-neighbourhood) of any True cell of ``reach`` [B, X, Y]
+    (bool): where a 3x3 convolution's output changes when its input changes at ``reach``."""
+    maps, size_x, size_y = reach.shape
+    padded = torch.zeros(maps, size_x + 2, size_y + 2, dtype=torch.bool)
+    padded[:, 1:-1, 1:-1] = reach
+    rows = padded[:, :-2] | padded[:, 1:-1] | padded[:, 2:]
+    return rows[:, :, :-2] | rows[:, :, 1:-1] | rows[:, :, 2:]
+
+
 class IncrementalHeads:
     """The heads of a frozen (eval-mode) detector kept up to date cell by cell, for E maps.
 
@@ -261,16 +271,16 @@ class IncrementalHeads:
         col = cells % size_y
         self.inputs[0][maps, row + 1, col + 1] = values
         changed = torch.unique(maps)
-        reach = torch.zeros(len(changed), 1, *self.size)
-        reach[torch.searchsorted(changed, maps), 0, row, col] = 1.0
+        reach = torch.zeros(len(changed), *self.size, dtype=torch.bool)
+        reach[torch.searchsorted(changed, maps), row, col] = True
         for index, (weight, bias) in enumerate(self.layers):
-            reach = torch.nn.functional.max_pool2d(reach, 3, stride=1, padding=1)
-            local, i, j = reach[:, 0].nonzero(as_tuple=True)
+            reach = _dilate(reach)
+            local, i, j = reach.nonzero(as_tuple=True)
             env = changed[local]
             source = self.inputs[index]
             corner = (env * (size_x + 2) + i) * (size_y + 2) + j
             flat = source.view(-1, source.shape[-1])
-            patches = flat[(corner[:, None] + self._offsets).flatten()]
+            patches = flat.index_select(0, (corner[:, None] + self._offsets).flatten())
             out = torch.relu(patches.view(len(env), -1) @ weight.flatten(0, 2) + bias)
             if index + 1 < len(self.layers):
                 self.inputs[index + 1][env, i + 1, j + 1] = out
@@ -295,20 +305,20 @@ class IncrementalHeads:
         variant = torch.div(cells, size_x * size_y, rounding_mode="floor")
         x = torch.div(cells % (size_x * size_y), size_y, rounding_mode="floor")
         y = cells % size_y
-        reach = torch.zeros(count, 1, size_x, size_y)
-        reach[variant, 0, x, y] = 1.0
+        reach = torch.zeros(count, size_x, size_y, dtype=torch.bool)
+        reach[variant, x, y] = True
         written = (variant * (size_x + 2) + x + 1) * (size_y + 2) + y + 1
         override = values
         out = values
         for index, (weight, bias) in enumerate(self.layers):
             slot = torch.full((count * padded,), -1, dtype=torch.long)
             slot[written] = torch.arange(len(written))
-            reach = torch.nn.functional.max_pool2d(reach, 3, stride=1, padding=1)
-            variant, x, y = reach[:, 0].nonzero(as_tuple=True)
+            reach = _dilate(reach)
+            variant, x, y = reach.nonzero(as_tuple=True)
             corner = (variant * (size_x + 2) + x) * (size_y + 2) + y
             where = corner[:, None] + self._offsets  # [N, 9] in the variants' padded maps
             source = self.inputs[index][row].view(-1, self.inputs[index].shape[-1])
-            patches = source[where % padded]
+            patches = source.index_select(0, (where % padded).flatten()).view(*where.shape, -1)
             taken = slot[where]
             hit = taken >= 0
             patches[hit] = override[taken[hit]]

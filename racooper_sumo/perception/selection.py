@@ -17,6 +17,7 @@ encoding, Section II-A), so a cell index means the same place for every particip
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -241,9 +242,10 @@ class SelectionState:
         sent = torch.zeros_like(cav_confidence, dtype=torch.bool)
         return cls(cav_confidence=cav_confidence, sent=sent, cav_mask=cav_mask)
 
-    @property
+    @functools.cached_property
     def cav_confidence_masked(self) -> Tensor:
-        """C_m^t (Eq. 7); a padded link's confidence is 0, so it shows no gain and no value."""
+        """C_m^t (Eq. 7); a padded link's confidence is 0, so it shows no gain and no value.
+        Computed once per state (a state's tensors are never changed in place)."""
         live = self.cav_mask[:, :, None, None]
         return masked_confidence(self.cav_confidence, self.sent | ~live)
 
