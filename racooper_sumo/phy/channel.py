@@ -171,21 +171,33 @@ class V2IChannel:
             Element 0 is the current ``gain_lin`` (the allocator's CSI); afterwards
             ``gain_lin`` is the channel one sub-step after the last returned one.
         """
-        self._require_period("advance")
+        return self.gains_of(self.advance_fading(num_substeps, "advance"))
+
+    def advance_fading(
+        self, num_substeps: int, caller: str = "advance_fading"
+    ) -> NDArray[np.complex128]:
+        """The small-scale coefficients h_m^k of the next ``num_substeps`` sub-steps, shape
+        [num_substeps, M, K] (element 0: the current ``fading``); fading moves on by as many
+        sub-steps. `advance` is ``gains_of`` of these."""
+        self._require_period(caller)
         if (
             isinstance(num_substeps, bool)
             or not isinstance(num_substeps, (int, np.integer))
             or num_substeps < 1
         ):
             raise ValueError(
-                f"V2IChannel.advance: expected an int num_substeps >= 1, got {num_substeps!r}; "
+                f"V2IChannel.{caller}: expected an int num_substeps >= 1, got {num_substeps!r}; "
                 "pass TimingConfig.substeps_per_step"
             )
         following = fading_sequence(self._fading, self._rho, int(num_substeps), self._rng)
         used = np.concatenate([self._fading[np.newaxis], following[:-1]], axis=0)
         self._fading = following[-1]
+        return used
+
+    def gains_of(self, fading: NDArray[np.complex128]) -> NDArray[np.float64]:
+        """``g_m^k = alpha_m |h_m^k|^2`` (Eq. 10) of coefficients ``fading`` [..., M, K]."""
         alpha_lin = db_to_lin(self._large_scale_gain_db)
-        return alpha_lin[np.newaxis, :, np.newaxis] * np.abs(used) ** 2
+        return alpha_lin[:, np.newaxis] * np.abs(fading) ** 2
 
     # ------------------------------------------------------------------------- properties
 

@@ -148,9 +148,12 @@ def fading_sequence(
     rho_full = _rho_per_coefficient(h, rho, "fading_sequence")
     shape = np.broadcast_shapes(h.shape, rho_full.shape)
     innovation_scale = np.sqrt(1.0 - rho_full**2)
+    # Same draws, in the same order, as num_substeps calls of advance_fading with this rng
+    # (each call's real parts, then its imaginary parts; numpy's Generator fills an array with
+    # the draws it would give one by one), so one draw serves every sub-step.
+    normal = rng.standard_normal((num_substeps, 2, *shape))
+    innovation = innovation_scale * ((normal[:, 0] + 1j * normal[:, 1]) / np.sqrt(2.0))
     sequence = np.empty((num_substeps, *shape), dtype=np.complex128)
-    # Same draws, in the same order, as num_substeps calls of advance_fading with this rng.
     for i in range(num_substeps):
-        h = rho_full * h + innovation_scale * _complex_normal(shape, rng)
-        sequence[i] = h
+        h = np.add(rho_full * h, innovation[i], out=sequence[i])
     return sequence

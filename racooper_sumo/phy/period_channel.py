@@ -28,16 +28,16 @@ class PeriodChannel(NamedTuple):
 def draw_period_channel(
     channel: V2IChannel, link_mask: np.ndarray, steps: int, substeps: int
 ) -> PeriodChannel:
-    """Advance ``channel`` through one period (after ``begin_period``) and keep every gain."""
-    csi, gains, fading = [], [], []
-    for _ in range(steps):
-        csi.append(channel.gain_lin.copy())
-        fading.append(np.abs(channel.fading) ** 2)
-        gains.append(channel.advance(substeps))
+    """Advance ``channel`` through one period (after ``begin_period``) and keep every gain:
+    the period's sub-steps in one `V2IChannel.advance_fading`, the same draws as one
+    ``advance(substeps)`` a step."""
+    fading = channel.advance_fading(steps * substeps)
+    fading = fading.reshape(steps, substeps, *fading.shape[1:])
+    gains = channel.gains_of(fading)
     return PeriodChannel(
-        csi_gain_lin=np.stack(csi),
-        gain_lin=np.stack(gains),
+        csi_gain_lin=gains[:, 0].copy(),
+        gain_lin=gains,
         large_scale_gain_db=channel.large_scale_gain_db.copy(),
-        fading_power=np.stack(fading),
+        fading_power=np.abs(fading[:, 0]) ** 2,
         link_mask=np.asarray(link_mask, dtype=bool).copy(),
     )
