@@ -180,6 +180,7 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
             masks.append(new.scatter_(-1, order, True).view(shape))
         with torch.no_grad():
             fused = rsu.permute(0, 2, 3, 1).contiguous()
+            cav_cells = cav.permute(0, 1, 3, 4, 2).contiguous()
             reduced = detector.reduce(rsu)
             heads = IncrementalHeads(detector, envs, *reduced.shape[-2:])
             heads.reset(torch.arange(envs), reduced)
@@ -189,7 +190,7 @@ def perception_figures(config: SimConfig, net_path: Path, periods: int = 5) -> d
                     start = time.perf_counter()
                 # What `CollaborativePeriods.step` does: fuse, reduce and run the heads only
                 # where this step's cells reach, then L_det's inputs (the heads' output).
-                changed = scatter_max_cells(fused, cav, new)
+                changed = scatter_max_cells(fused, cav_cells, new)
                 values = detector.reduce_cells(fused.view(-1, fused.shape[-1])[changed])
                 heads.update(changed, values)
                 heads.head_output()

@@ -229,8 +229,9 @@ def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
     quick_config, tiny_recording
 ):
     """A recorded frame is cached only where a period reads it (`SparseEncoding`); the
-    period it plays, loaded in place (`start_sparse`) or expanded, equals step by step the one
-    played from the frame's whole features, also in an env row that held another period."""
+    period it plays in place (`start_sparse`) equals step by step, to the bit, the one played
+    from the frame's whole features (`start`), in an env row that played another sparse frame
+    (whose cells it clears) and in one left with other values everywhere."""
     import dataclasses
 
     import torch
@@ -242,37 +243,49 @@ def test_cached_sparse_encoding_plays_the_same_period_as_the_whole_features(
 
     # The shipped detector and the default sparse map: some cells sendable, most not.
     config = dataclasses.replace(quick_config, perception=config_32m().perception)
-    envs = [BatchedRACooperEnv(1, config, source=tiny_recording) for _ in range(2)]
+    envs = [BatchedRACooperEnv(1, config, source=tiny_recording) for _ in range(3)]
     envs[0].reset(seed=0)  # caches the first frame
+    periods = [env.periods for env in envs]
     frames = envs[0]._recorded
     index = frames.indices[0]
+    channel, gt = periods[0].channels[0], [periods[0].gt_boxes[0]]
     sample = slot_sample(frames.dataset[index], frames.cache[index].mask, config.perception)
     with torch.no_grad():
         whole = encode_batch(frames.detector, [sample])
     sparse = frames.cache[index].encoded
     assert isinstance(sparse, SparseEncoding)
     assert 0 < len(sparse.cav_values) < whole.cav_features[0].shape[-1] ** 2 * 4
-    envs.append(BatchedRACooperEnv(1, config, source=tiny_recording))
-    periods = [env.periods for env in envs]
-    channel = envs[0].periods.channels[0]
-    gt = [envs[0].periods.gt_boxes[0]]
-    for name in ("rsu_features", "cav_features", "fused_cells"):  # a row left by another period
+    done = False
+    while not done:  # env 0 moves on to the next frame, written at its own cells
+        _, _, terminated, truncated, _ = envs[0].step(np.zeros((1, 8), dtype=np.int64))
+        done = bool(terminated[0] or truncated[0])
+    assert frames.indices[1] in frames.cache and periods[0]._written[0] is not None
+    assert not torch.equal(periods[0]._written[0][0], sparse.cells()[0]) or not torch.equal(
+        periods[0]._written[0][1], sparse.cells()[1]
+    )
+    for name in ("cav_features", "fused_cells"):  # a row left by another period
         getattr(periods[2], name).fill_(7.0)
     periods[2].selection.sent.fill_(True)
     periods[1].start([0], [channel], whole, gt)
-    periods[0].start([0], [channel], sparse.expand(), gt, sparse.maps)
+    periods[0].start_sparse([0], [channel], [sparse], gt)
     periods[2].start_sparse([0], [channel], [sparse], gt)
     rng = np.random.default_rng(0)
     for _ in range(config.timing.steps_per_period):
         rb = rng.integers(0, 2, size=(1, 4))
         power = rng.integers(0, 3, size=(1, 4))
-        a, b, c = (p.step(rb, power) for p in periods)
-        np.testing.assert_allclose(a.reward, b.reward, rtol=1e-6, atol=1e-7)
-        np.testing.assert_array_equal(a.cells_sent, b.cells_sent)
-        np.testing.assert_array_equal(c.reward, a.reward)
-        np.testing.assert_array_equal(c.cells_sent, a.cells_sent)
+        reference, *others = (p.step(rb, power) for p in periods[1:] + periods[:1])
+        for other in others:
+            for field in ("reward", "cells_sent", "det_loss", "terminated"):
+                np.testing.assert_array_equal(getattr(other, field), getattr(reference, field))
     assert periods[0].selection.sent.any()
-    for name in ("rsu_features", "cav_features", "fused_cells", "reduced_cells"):
-        assert torch.equal(getattr(periods[2], name), getattr(periods[0], name)), name
+    cav, row, col, union_row, union_col = sparse.cells()
+    for p in (periods[0], periods[2]):
+        assert torch.equal(p.incremental.outputs, periods[1].incremental.outputs)
+        expected = torch.zeros_like(p.cav_features)
+        expected[0, cav, row, col] = periods[1].cav_features[0, cav, row, col]
+        assert torch.equal(p.cav_features, expected)  # zero where this frame sends nothing
+        fused = torch.zeros_like(p.fused_cells)
+        fused[0, union_row, union_col] = periods[1].fused_cells[0, union_row, union_col]
+        assert torch.equal(p.fused_cells, fused)
     for env in envs:
         env.close()

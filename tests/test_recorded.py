@@ -417,7 +417,7 @@ def test_training_env_plays_the_same_links_on_a_dataset_with_fewer_cavs(untraine
         links = cav_links(dataset, index, config.channel.num_links, V2X_SIM_MAX_SPEED_MPS)
         assert frame.ids == links.ids and np.array_equal(frame.mask, links.mask)
         assert np.array_equal(frame.speed_mps, links.speed_mps)
-        assert frame.encoded.expand().cav_features.shape[1] == config.channel.num_links
+        assert frame.encoded.cav_confidence.shape[1] == config.channel.num_links
     _, reward, _, _, _ = env.step(env.action_space.sample())
     assert np.isfinite(reward)
     env.close()

@@ -95,7 +95,7 @@ def test_scatter_max_cells_equals_max_fusion_step_by_step():
         new = (torch.rand(e, m, h, w, generator=gen) < 0.2) & ~sent
         new[0, :, 1, 1] = True  # two CAVs sending one cell in the same step
         new &= ~sent
-        changed = scatter_max_cells(fused, cav, new)
+        changed = scatter_max_cells(fused, cav.permute(0, 1, 3, 4, 2).contiguous(), new)
         sent |= new
         reference = max_fusion(rsu, cav, sent)
         assert torch.allclose(fused.permute(0, 3, 1, 2), reference)
@@ -252,7 +252,7 @@ def test_incremental_period_equals_dense_fusion_and_heads():
         with torch.no_grad():
             dense = detector.heads(
                 max_fusion(
-                    encoded.rsu_features, periods.cav_features, periods.selection.sent,
+                    encoded.rsu_features, encoded.cav_features, periods.selection.sent,
                     periods.cav_mask,
                 )
             )  # fmt: skip
@@ -332,13 +332,14 @@ def test_det_loss_after_on_the_changed_cells_equals_the_dense_heads():
     (every candidate's whole map through the heads) must give the same loss to every action.
     The shipped detector: its confidences make cells worth sending, so the actions differ."""
     config = config_32m()
-    periods, _ = _tiny_periods(load_detector(None, config.perception, config.features), 2)
+    periods, encoded = _tiny_periods(load_detector(None, config.perception, config.features), 2)
     rb_all, power_all = joint_actions(4, 2, 3)
     for _ in range(3):
         periods.step(np.zeros((2, 4), dtype=np.int64), np.zeros((2, 4), dtype=np.int64))
         sparse = periods.det_loss_after(1, rb_all, power_all)
         dense_periods = copy.deepcopy(periods)
-        dense_periods.incremental = None
+        dense_periods.incremental = None  # the whole maps through the dense heads, from F_0
+        dense_periods.rsu_features = encoded.rsu_features
         dense = dense_periods.det_loss_after(1, rb_all, power_all)
         assert np.array_equal(np.isfinite(sparse), np.isfinite(dense))
         finite = np.isfinite(dense)
@@ -398,7 +399,7 @@ def test_the_period_fuses_the_features_as_quantised_for_their_bits(detector):
     periods, encoded = _tiny_periods(detector, 1, overrides=overrides)
     want = _quantise_8_by_hand(encoded.cav_features.numpy())
     assert not np.allclose(want, encoded.cav_features.numpy(), atol=1e-4)
-    np.testing.assert_allclose(periods.cav_features.numpy(), want, atol=1e-5)
+    np.testing.assert_allclose(periods.cav_features.permute(0, 1, 4, 2, 3).numpy(), want, atol=1e-5)
     periods.step(np.array([[0, 1, 0, 1]]), np.zeros((1, 4), dtype=np.int64))
     assert periods.selection.sent.any()
     with torch.no_grad():

@@ -194,6 +194,17 @@ class BevDetector(nn.Module):
         return self.confidence_from(self.heads(features))
 
 
+class HeadsStart(NamedTuple):
+    """`IncrementalHeads`' cache of one map at a period's start (`IncrementalHeads.start_of`),
+    kept where a period can read it: per trunk layer, flat indices into the zero-bordered map
+    [N_l] (int32) and that layer's input there [N_l, C]; and the whole map's head rows
+    [X, Y, O] (the detections read every cell)."""
+
+    cells: tuple[Tensor, ...]
+    inputs: tuple[Tensor, ...]
+    outputs: Tensor
+
+
 def _dilate(reach: Tensor) -> Tensor:
     """The cells within one cell (3x3, 8-neighbourhood) of any True cell of ``reach`` [B, X, Y]
     (bool): where a 3x3 convolution's output changes when its input changes at ``reach``."""
@@ -245,16 +256,50 @@ class IncrementalHeads:
         self.last_rows: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
         """(map, x, y, rows before) of the head rows the last `update` rewrote."""
 
+    def _trunk(self, reduced: Tensor) -> tuple[list[Tensor], Tensor]:
+        """Each trunk layer's input channel-last [B, X, Y, C] and the head rows [B, X, Y, O]
+        of whole reduced maps [B, C, X, Y] (what `reset` loads)."""
+        x, inputs = reduced, []
+        for weight, bias in self.layers:
+            inputs.append(x.permute(0, 2, 3, 1))
+            kernel = weight.permute(3, 2, 0, 1)
+            x = torch.relu(torch.nn.functional.conv2d(x, kernel, bias, padding=1))
+        return inputs, x.permute(0, 2, 3, 1) @ self.head_weight + self.head_bias
+
     @torch.no_grad()
     def reset(self, maps: Tensor, reduced: Tensor) -> HeadOutput:
         """Load whole reduced maps [B, C, X, Y] into rows ``maps`` [B]; their heads' output."""
-        x = reduced
-        for index, (weight, bias) in enumerate(self.layers):
-            self.inputs[index][maps, 1:-1, 1:-1] = x.permute(0, 2, 3, 1)
-            kernel = weight.permute(3, 2, 0, 1)
-            x = torch.relu(torch.nn.functional.conv2d(x, kernel, bias, padding=1))
-        rows = x.permute(0, 2, 3, 1) @ self.head_weight + self.head_bias
+        inputs, rows = self._trunk(reduced)
+        for cache, layer_input in zip(self.inputs, inputs, strict=True):
+            cache[maps, 1:-1, 1:-1] = layer_input
         self.outputs[maps] = rows
+        return self.head_output(maps)
+
+    @torch.no_grad()
+    def start_of(self, reduced: Tensor, changeable: Tensor) -> HeadsStart:
+        """What `reset` would load for one reduced map [1, C, X, Y], kept only where a period
+        can read it: where the map can change at ``changeable`` [X, Y] (bool; the cells a CAV
+        can send), `update` and `variants` read layer l's input within l + 2 cells of them.
+        `load` of it gives the same cache there, number for number (batch-independent
+        convolutions, as `reset`'s)."""
+        inputs, rows = self._trunk(reduced)
+        reach, cells, kept = _dilate(changeable[None]), [], []
+        size_y = self.size[1]
+        for layer_input in inputs:
+            reach = _dilate(reach)
+            x, y = reach[0].nonzero(as_tuple=True)
+            cells.append(((x + 1) * (size_y + 2) + y + 1).to(torch.int32))
+            kept.append(layer_input[0, x, y].clone())
+        return HeadsStart(tuple(cells), tuple(kept), rows[0].clone())
+
+    @torch.no_grad()
+    def load(self, maps: Tensor, starts: list[HeadsStart]) -> HeadOutput:
+        """Load one `start_of` per row of ``maps`` [B]; their heads' output. Outside the cells
+        kept, the layers' caches keep what they held: nothing reads them there."""
+        for map_row, start in zip(maps.tolist(), starts, strict=True):
+            for cache, cells, values in zip(self.inputs, start.cells, start.inputs, strict=True):
+                cache[map_row].view(-1, cache.shape[-1])[cells.long()] = values
+        self.outputs[maps] = torch.stack([start.outputs for start in starts])
         return self.head_output(maps)
 
     @torch.no_grad()

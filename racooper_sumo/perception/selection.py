@@ -6,7 +6,9 @@ sequential by nature).
 
 Layouts, shared with the rest of ``perception``:
     confidence maps   [E, H, W] (RSU) and [E, M, H, W] (CAVs), values in [0, 1];
-    BEV features      [E, C, H, W] (RSU) and [E, M, C, H, W] (CAVs), channel-first;
+    BEV features      [E, C, H, W] (RSU) and [E, M, C, H, W] (CAVs), channel-first
+                      (channel-last, a cell's values side by side, where cells are read one
+                      by one: `scatter_max_cells`);
     masks             bool [E, M, H, W];
     budgets           [E, M] feature cells (float from Eq. 14 or int; floored here, Eq. 6);
     cav_mask          bool [E, M], False for a padded (absent) link.
@@ -200,7 +202,7 @@ def scatter_max_cells(fused_cells: Tensor, cav_features: Tensor, new_cells: Tens
 
     Args:
         fused_cells: fused features channel-last, [E, H, W, C], updated in place.
-        cav_features: F_m, [E, M, C, H, W].
+        cav_features: F_m channel-last, [E, M, H, W, C] (a cell's values side by side).
         new_cells: cells received at this step, bool [E, M, H, W].
 
     Returns:
@@ -208,7 +210,7 @@ def scatter_max_cells(fused_cells: Tensor, cav_features: Tensor, new_cells: Tens
     """
     num_envs, height, width, channels = fused_cells.shape
     env, cav, row, col = new_cells.nonzero(as_tuple=True)
-    values = cav_features[env, cav, :, row, col]  # [N, C]
+    values = cav_features[env, cav, row, col]  # [N, C]
     flat = (env * height + row) * width + col
     index = flat[:, None].expand(-1, channels)
     fused_cells.view(-1, channels).scatter_reduce_(0, index, values, "amax", include_self=True)

@@ -41,7 +41,6 @@ from racooper_sumo.phy.period_channel import draw_period_channel
 from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.period import (
     CollaborativePeriods,
-    PrecomputedMaps,
     SparseEncoding,
     observation,
 )
@@ -61,20 +60,13 @@ OBS_BOUND = 50.0
 
 
 class _PeriodFrame:
-    """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth.
+    """What one episode needs from its frame: CAV ids, positions, speeds, encoding, truth."""
 
-    ``maps``: the frame's `PrecomputedMaps` where known (recorded frames), else None."""
+    __slots__ = ("ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m")
 
-    __slots__ = (
-        "ids", "x_m", "y_m", "speed_mps", "mask", "encoded", "gt_boxes", "rsu_xy_m", "maps"
-    )  # fmt: skip
-
-    def __init__(
-        self, ids, x_m, y_m, speed_mps, mask, encoded, gt_boxes, rsu_xy_m, maps=None
-    ) -> None:
+    def __init__(self, ids, x_m, y_m, speed_mps, mask, encoded, gt_boxes, rsu_xy_m) -> None:
         self.ids, self.x_m, self.y_m, self.speed_mps = ids, x_m, y_m, speed_mps
         self.mask, self.encoded, self.gt_boxes, self.rsu_xy_m = mask, encoded, gt_boxes, rsu_xy_m
-        self.maps = maps
 
 
 class LiveFrames:
@@ -278,7 +270,7 @@ class RecordedFrames:
     """Frames of a recording / V2X-Sim copy over ``indices``.
 
     With max fusion, a frame is encoded once, the first time it is played, and its encoding is
-    cached only where a period reads it (`rl.period.SparseEncoding`, about 1.4 MB a frame; the whole
+    cached only where a period reads it (`rl.period.SparseEncoding`, about 2.3 MB a frame; the whole
     encoder output is 512 values a cell for each of the 1 + M agents, 10 MB a frame). With
     attention fusion, which reads every cell, the voxelised frame (packed occupancy, about
     100 kB) is cached instead and encoded whenever an episode starts.
@@ -311,10 +303,10 @@ class RecordedFrames:
             self.cache[index] = self._load(index)
         frame = self.cache[index]
         if isinstance(frame.encoded, SparseEncoding):  # loaded as it is (`start_sparse`)
-            encoded, maps = frame.encoded, frame.encoded.maps
+            encoded = frame.encoded
         else:
             with torch.no_grad():
-                encoded, maps = encode_batch(self.detector, [frame.encoded]), None
+                encoded = encode_batch(self.detector, [frame.encoded])
         return _PeriodFrame(
             frame.ids,
             frame.x_m,
@@ -324,7 +316,6 @@ class RecordedFrames:
             encoded,
             frame.gt_boxes,
             frame.rsu_xy_m,
-            maps,
         )
 
     def _load(self, index: int) -> _PeriodFrame:
@@ -474,10 +465,9 @@ class BatchedRACooperEnv:
 
     def _start(self, env_ids: Sequence[int]) -> None:
         config = self.config
-        channels, encoded, gts, maps = [], [], [], []
+        channels, encoded, gts = [], [], []
         for env in env_ids:
             frame = self.sources[env].next()
-            maps.append(frame.maps)
             channel = self.channels[env]
             channel.begin_period(
                 frame.ids, frame.x_m, frame.y_m, frame.speed_mps, frame.rsu_xy_m, frame.mask
@@ -497,10 +487,7 @@ class BatchedRACooperEnv:
             self.periods.start_sparse(env_ids, channels, encoded, gts)
         else:
             batch = EncodedBatch(*(torch.cat(parts) for parts in zip(*encoded, strict=True)))
-            precomputed = None
-            if all(m is not None for m in maps):
-                precomputed = PrecomputedMaps(*(torch.cat(p) for p in zip(*maps, strict=True)))
-            self.periods.start(env_ids, channels, batch, gts, precomputed)
+            self.periods.start(env_ids, channels, batch, gts)
         self.episode_return[list(env_ids)] = 0.0
         self.episode_length[list(env_ids)] = 0
 

@@ -28,7 +28,7 @@ from racooper_sumo.perception.loss import (
     detection_loss,
     encode_targets,
 )
-from racooper_sumo.perception.model import BevDetector, HeadOutput, IncrementalHeads
+from racooper_sumo.perception.model import BevDetector, HeadOutput, HeadsStart, IncrementalHeads
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.perception.quantise import quantise
 from racooper_sumo.perception.selection import (
@@ -77,13 +77,7 @@ class StepResult(NamedTuple):
 
 
 class PrecomputedMaps(NamedTuple):
-    """What a period's start computes from its frames' features, computed once per frame.
-
-    With these, a period reads F_0 and F_m only at the cells a CAV can send (those of positive
-    sparse confidence): fusion touches only cells received, the heads start from the reduced
-    map, and gains come from the sparse confidences, so a frame's features may be kept only at
-    those cells (zero elsewhere) and give the same period, number for number.
-    """
+    """What a period's start computes from its frames' whole features (`precompute_maps`)."""
 
     rsu_reduced: torch.Tensor
     """The heads' 1x1 reduction of F_0. Shape [B, head_channels, X, Y]."""
@@ -118,26 +112,36 @@ def _sendable_cells(
 
 
 class SparseEncoding(NamedTuple):
-    """A frame's frozen-backbone output where a period can read it (see `PrecomputedMaps`):
-    F_m at each CAV's cells of positive sparse confidence, F_0 at the union of those cells,
-    and the maps computed from the whole features. About 1.4 MB a frame at the defaults,
-    against 10 MB for the whole float32 features; `CollaborativePeriods.start_sparse` loads
-    it without building the whole features."""
+    """A frame's frozen-backbone output under max fusion, kept where a period reads it.
 
-    maps: PrecomputedMaps
+    A period reads F_0 and F_m only at the cells a CAV can send (those of positive sparse
+    confidence): fusion touches only the cells received, the heads change only within a few
+    cells of them, and gains come from the sparse confidences. So a frame keeps F_m at each
+    CAV's cells, F_0 at their union, the sparse confidences and the heads' start
+    (`HeadsStart`: the trunk's inputs near those cells, the whole map's head rows), about
+    2.3 MB at the defaults against 10 MB for the whole float32 features; and
+    `CollaborativePeriods.start_sparse` plays the same period as `start` on the whole
+    features, number for number, without building them or running the trunk."""
+
+    cav_confidence: torch.Tensor
+    """C_m, sparse (`sparse_confidence`). [1, M, X, Y]."""
+    heads: HeadsStart
     cav_mask: torch.Tensor
     """[1, M], bool."""
     cav_values: torch.Tensor
-    """F_m at ``maps.cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
+    """F_m at ``cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
     rsu_values: torch.Tensor
     """F_0 at the cells where any CAV's sparse confidence is positive (row-major). [U, C]."""
 
     @classmethod
     def of(cls, detector, config: SimConfig, encoded: EncodedBatch) -> SparseEncoding:
         maps = precompute_maps(detector, config, encoded)
-        cav, row, col, union_row, union_col = _sendable_cells(maps.cav_confidence[0])
+        confidence = maps.cav_confidence[0]
+        cav, row, col, union_row, union_col = _sendable_cells(confidence)
+        heads = IncrementalHeads(detector, 0, *confidence.shape[-2:])
         return cls(
-            maps=maps,
+            cav_confidence=maps.cav_confidence,
+            heads=heads.start_of(maps.rsu_reduced, (confidence > 0).any(dim=0)),
             cav_mask=encoded.cav_mask.clone(),
             cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
             rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().clone(),
@@ -145,34 +149,21 @@ class SparseEncoding(NamedTuple):
 
     def cells(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """(cav, row, col) of ``cav_values`` and (row, col) of ``rsu_values``."""
-        return _sendable_cells(self.maps.cav_confidence[0])
-
-    def expand(self) -> EncodedBatch:
-        """Features [1, C, X, Y] / [1, M, C, X, Y], zero where no CAV can send."""
-        cavs, size_x, size_y = self.maps.cav_confidence[0].shape
-        channels = self.cav_values.shape[1]
-        cav, row, col, union_row, union_col = self.cells()
-        cav_features = torch.zeros(1, cavs, channels, size_x, size_y)
-        cav_features[0, cav, :, row, col] = self.cav_values
-        rsu_features = torch.zeros(1, channels, size_x, size_y)
-        rsu_features[0, :, union_row, union_col] = self.rsu_values.t()
-        return EncodedBatch(rsu_features, cav_features, self.cav_mask)
+        return _sendable_cells(self.cav_confidence[0])
 
 
 def _fuse_received(
     detector: BevDetector,
     fused_cells: torch.Tensor,
-    reduced_cells: torch.Tensor,
     cav_features: torch.Tensor,
     new_cells: torch.Tensor,
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Max-fuse the cells received (``new_cells`` [B, M, H, W]) into ``fused_cells`` [B, H, W,
-    C'] and re-reduce those cells into ``reduced_cells`` [B, H, W, head_channels], in place.
-    Returns the cells that received something (flat indices, `scatter_max_cells`) and their
-    reduced values [N, head_channels]."""
+    """Max-fuse the cells received (``new_cells`` [B, M, H, W]) from ``cav_features`` [B, M,
+    H, W, C'] into ``fused_cells`` [B, H, W, C'], in place. Returns the cells that received
+    something (flat indices, `scatter_max_cells`) and their reduced values [N, head_channels]
+    (the heads' 1x1 reduction)."""
     changed = scatter_max_cells(fused_cells, cav_features, new_cells)
     values = detector.reduce_cells(fused_cells.view(-1, fused_cells.shape[-1])[changed])
-    reduced_cells.view(-1, reduced_cells.shape[-1])[changed] = values
     return changed, values
 
 
@@ -201,8 +192,20 @@ class CollaborativePeriods:
         cells = (config.features.grid_cells_x, config.features.grid_cells_y)
         c = config.features.values_per_cell
         e, m = num_envs, self.num_links
-        self.rsu_features = torch.zeros(e, c, *cells)
-        self.cav_features = torch.zeros(e, m, c, *cells)
+        self.incremental = (
+            IncrementalHeads(detector, e, *cells) if detector.attention is None else None
+        )
+        """Max fusion: the heads kept up to date cell by cell. None: a learned fusion, which
+        recomputes the map from everything received at each step."""
+        self.rsu_features = torch.zeros(e, c, *cells) if self.incremental is None else None
+        """F_0 [E, C', X, Y], for a learned fusion only (max fusion starts ``fused_cells``
+        from it)."""
+        self.cav_features = torch.zeros(e, m, *cells, c)
+        """F_m channel-last [E, M, X, Y, C'] (a cell's values side by side: fusion reads
+        cells one by one)."""
+        self._written: list[tuple[torch.Tensor, ...] | None] = [None] * e
+        """Per env, the cells `start_sparse` wrote for its last frame (cav, row, col, union row,
+        union col); None: possibly every cell (a fresh env, or `start`)."""
         self.cav_mask = torch.zeros(e, m, dtype=torch.bool)
         self.selection = SelectionState(
             cav_confidence=torch.zeros(e, m, *cells),
@@ -212,8 +215,6 @@ class CollaborativePeriods:
         self.rsu_confidence = torch.zeros(e, *cells)
         self.fused_cells = torch.zeros(e, *cells, c)
         """F_fused^t channel-last [E, H, W, C'], updated cell by cell (max fusion)."""
-        self.reduced_cells = torch.zeros(e, *cells, config.perception.head_channels)
-        """The heads' 1x1 reduction of ``fused_cells``, kept in step with it."""
         self.targets = encode_targets([np.zeros((0, 5))] * e, config.perception, config.features)
         self.gt_boxes: list[np.ndarray] = [np.zeros((0, 5))] * e
         self.channels: list[PeriodChannel | None] = [None] * e
@@ -227,10 +228,6 @@ class CollaborativePeriods:
         self.carry = np.zeros((e, self.num_links))
         """Part of a cell already sent per link, carried to the next step (carry_partial_cells)."""
         self.initial_gain = torch.zeros(e, m, *cells)
-        self.incremental = (
-            IncrementalHeads(detector, e, *cells) if detector.attention is None else None
-        )
-        """The heads kept up to date cell by cell (max fusion); None: recomputed per step."""
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
 
@@ -242,21 +239,20 @@ class CollaborativePeriods:
         channels: Sequence[PeriodChannel],
         encoded: EncodedBatch,
         gt_boxes: Sequence[np.ndarray],
-        precomputed: PrecomputedMaps | None = None,
     ) -> None:
-        """Load one period into each of ``env_ids`` (``encoded`` has one row per env id).
-
-        ``precomputed``: the RSU's reduced map and the CAVs' sparse confidences of these
-        frames, computed before from the same features (`precompute_maps`); then ``encoded``
-        need hold F_0 and F_m only at the cells a CAV can send (`PrecomputedMaps`)."""
+        """Load one period into each of ``env_ids`` (``encoded`` has one row per env id, the
+        frames' whole features)."""
         self._set_links(env_ids, channels, encoded.cav_mask, gt_boxes)
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
-        self.rsu_features[ids] = encoded.rsu_features
-        self.cav_features[ids] = quantise(encoded.cav_features, self.config.features.bits_per_value)
+        if self.rsu_features is not None:
+            self.rsu_features[ids] = encoded.rsu_features
+        cav_features = quantise(encoded.cav_features, self.config.features.bits_per_value)
+        self.cav_features[ids] = cav_features.permute(0, 1, 3, 4, 2)
         self.fused_cells[ids] = encoded.rsu_features.permute(0, 2, 3, 1)
-        if precomputed is None:
-            precomputed = precompute_maps(self.detector, self.config, encoded)
-        self._load_maps(env_ids, precomputed)
+        for env in env_ids:
+            self._written[env] = None
+        precomputed = precompute_maps(self.detector, self.config, encoded)
+        self._load_maps(env_ids, precomputed.cav_confidence, reduced=precomputed.rsu_reduced)
 
     @torch.no_grad()
     def start_sparse(
@@ -266,26 +262,37 @@ class CollaborativePeriods:
         frames: Sequence[SparseEncoding],
         gt_boxes: Sequence[np.ndarray],
     ) -> None:
-        """`start` from frames kept only where a period reads them (`SparseEncoding`): each
-        env's feature rows are cleared and written at the sendable cells in place, the whole
-        [M, C, X, Y] features never built. The same period as ``start(..., frame.expand(),
-        ..., frame.maps)``, number for number (a test holds it)."""
+        """`start` from frames kept only where a period reads them (`SparseEncoding`, max
+        fusion): each env's features are written at the frame's sendable cells after the
+        cells its last frame wrote are cleared, and its heads loaded from the frame's
+        `HeadsStart`; the whole [M, C, X, Y] features are never built, the trunk never run.
+        The same period as `start` on the frame's whole features, number for number (a test
+        holds it)."""
+        if self.incremental is None:
+            raise ValueError(
+                "start_sparse: sparse frames are for max fusion; a learned fusion reads every "
+                "cell, start it with the whole features (start)"
+            )
         cav_mask = torch.cat([frame.cav_mask for frame in frames])
         self._set_links(env_ids, channels, cav_mask, gt_boxes)
         bits = self.config.features.bits_per_value
         for env, frame in zip(env_ids, frames, strict=True):
-            cav, row, col, union_row, union_col = frame.cells()
-            self.rsu_features[env].zero_()
-            self.cav_features[env].zero_()
-            self.fused_cells[env].zero_()
-            self.cav_features[env, cav, :, row, col] = frame.cav_values
+            written = self._written[env]
+            if written is None:
+                self.cav_features[env].zero_()
+                self.fused_cells[env].zero_()
+            else:
+                cav, row, col, union_row, union_col = written
+                self.cav_features[env, cav, row, col] = 0.0
+                self.fused_cells[env, union_row, union_col] = 0.0
+            cav, row, col, union_row, union_col = self._written[env] = frame.cells()
+            self.cav_features[env, cav, row, col] = frame.cav_values
             if bits != 32:  # per map and channel: needs the whole map's max
-                self.cav_features[env] = quantise(self.cav_features[env], bits)
-            self.rsu_features[env, :, union_row, union_col] = frame.rsu_values.t()
+                whole = self.cav_features[env].permute(0, 3, 1, 2)
+                self.cav_features[env] = quantise(whole, bits).permute(0, 2, 3, 1)
             self.fused_cells[env, union_row, union_col] = frame.rsu_values
-        maps = [frame.maps for frame in frames]
-        maps = PrecomputedMaps(*(torch.cat(parts) for parts in zip(*maps, strict=True)))
-        self._load_maps(env_ids, maps)
+        confidence = torch.cat([frame.cav_confidence for frame in frames])
+        self._load_maps(env_ids, confidence, heads=[frame.heads for frame in frames])
 
     def _set_links(
         self,
@@ -308,12 +315,19 @@ class CollaborativePeriods:
             self.gt_boxes[env] = np.asarray(gt_boxes[row], dtype=np.float64).reshape(-1, 5)
         self.cav_mask[torch.as_tensor(list(env_ids), dtype=torch.long)] = cav_mask
 
-    def _load_maps(self, env_ids: Sequence[int], precomputed: PrecomputedMaps) -> None:
+    def _load_maps(
+        self,
+        env_ids: Sequence[int],
+        cav_conf: torch.Tensor,
+        reduced: torch.Tensor | None = None,
+        heads: list[HeadsStart] | None = None,
+    ) -> None:
         """The rest of a start, once the features are in place: selection state, heads,
-        RSU confidence, targets, L_det and the initial gains of ``env_ids``."""
+        RSU confidence, targets, L_det and the initial gains of ``env_ids``, from the sparse
+        CAV confidences ``cav_conf`` [B, M, X, Y] and either the RSU's reduced maps
+        ``reduced`` [B, head_channels, X, Y] or (max fusion) the heads' start of each frame."""
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
         cav_mask = self.cav_mask[ids]
-        cav_conf = precomputed.cav_confidence
         sent = self.selection.sent.clone()
         sent[ids] = False
         confidence = self.selection.cav_confidence.clone()
@@ -321,9 +335,10 @@ class CollaborativePeriods:
         self.selection = SelectionState(
             cav_confidence=confidence, sent=sent, cav_mask=self.cav_mask.clone()
         )
-        reduced = precomputed.rsu_reduced
-        self.reduced_cells[ids] = reduced.permute(0, 2, 3, 1)
-        if self.incremental is not None:
+        if heads is not None:
+            head = self.incremental.load(ids, heads)
+            self.last_head = self.incremental.head_output()
+        elif self.incremental is not None:
             head = self.incremental.reset(ids, reduced)
             self.last_head = self.incremental.head_output()
         else:
@@ -438,9 +453,6 @@ class CollaborativePeriods:
                 self.rsu_features[env].expand(n, *self.rsu_features.shape[1:]),
                 self.cav_features[env].expand(n, *self.cav_features.shape[1:]),
                 self.cav_mask[env].expand(n, -1),
-                self.fused_cells[env].repeat(n, 1, 1, 1),
-                self.reduced_cells[env].repeat(n, 1, 1, 1),
-                out.mask,
                 out.sent,
             )
             targets = type(self.targets)(*(field[[env] * n] for field in self.targets))
@@ -462,7 +474,7 @@ class CollaborativePeriods:
             return np.full(count, self.det_loss[env])
         cells, slot = torch.unique(flat, return_inverse=True)
         fused = self.fused_cells[env].view(-1, channels)[cells % (height * width)].clone()
-        received = self.cav_features[env, cav, :, row, col]
+        received = self.cav_features[env, cav, row, col]
         fused.scatter_reduce_(0, slot[:, None].expand(-1, channels), received, "amax")
         values = self.detector.reduce_cells(fused)
         heads = self.incremental
@@ -480,29 +492,22 @@ class CollaborativePeriods:
         rsu_features: torch.Tensor,
         cav_features: torch.Tensor,
         cav_mask: torch.Tensor,
-        fused_cells: torch.Tensor,
-        reduced_cells: torch.Tensor,
-        new_cells: torch.Tensor,
         sent: torch.Tensor,
     ) -> HeadOutput:
-        """Fuse this step's cells (Eq. 8-9) and run the heads, for a batch of B maps.
-
-        ``fused_cells`` [B, H, W, C'] and ``reduced_cells`` [B, H, W, head_channels] are
-        updated in place. Max fusion touches only the cells received (`scatter_max_cells`) and
-        the 1x1 reduction only those cells; a learned attention fusion recomputes the map from
-        everything received (``sent``)."""
+        """The detector's fusion (Eq. 8-9) of everything received (``sent`` [B, M, H, W]) on
+        whole maps, and its heads, for a batch of B maps (F_m channel-last [B, M, H, W, C']):
+        a learned fusion's step. Max fusion updates the heads cell by cell instead
+        (`IncrementalHeads`); this is the dense path its tests compare with."""
         detector = self.detector
-        if detector.attention is not None:
-            return detector.heads(detector.fuse(rsu_features, cav_features, sent, cav_mask))
-        _fuse_received(detector, fused_cells, reduced_cells, cav_features, new_cells)
-        return detector.heads_on_reduced(reduced_cells.permute(0, 3, 1, 2))
+        features = cav_features.permute(0, 1, 4, 2, 3)
+        return detector.heads(detector.fuse(rsu_features, features, sent, cav_mask))
 
     def _fuse_and_detect_incremental(self, new_cells: torch.Tensor) -> np.ndarray:
         """One step's fusion, heads, RSU confidence and L_det, recomputing only what the
         received cells ``new_cells`` [E, M, H, W] reach (`IncrementalHeads`). A map that
         received nothing keeps its heads, confidence and loss. Returns L_det after it [E]."""
         changed, values = _fuse_received(
-            self.detector, self.fused_cells, self.reduced_cells, self.cav_features, new_cells
+            self.detector, self.fused_cells, self.cav_features, new_cells
         )
         loss = self.det_loss.copy()
         if len(changed):
@@ -543,12 +548,14 @@ class CollaborativePeriods:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The change of L_det and of L_cls of every env [E] when its head rows at (env, x, y)
         go from ``before`` to ``after`` [N, O] (L_det is additive over cells)."""  # fmt: skip
-        new, old = self._shares(env, x, y, after), self._shares(env, x, y, before)
+        count = len(env)
+        both = self._shares(env.repeat(2), x.repeat(2), y.repeat(2), torch.cat([after, before]))
+        positives = self._positives()
         out = []
-        for term in ("total", "cls"):
+        for term in (both.total, both.cls):
             change = torch.zeros(self.num_envs, dtype=torch.float64)
-            change.index_add_(0, env, getattr(new, term) - getattr(old, term))
-            out.append((change / self._positives()).numpy())
+            change.index_add_(0, env, term[:count] - term[count:])
+            out.append((change / positives).numpy())
         return out[0], out[1]
 
     def _reward(
@@ -642,13 +649,7 @@ class CollaborativePeriods:
             loss = self._fuse_and_detect_incremental(out.mask)
         else:
             head = self._fuse_and_detect(
-                self.rsu_features,
-                self.cav_features,
-                self.cav_mask,
-                self.fused_cells,
-                self.reduced_cells,
-                out.mask,
-                out.sent,
+                self.rsu_features, self.cav_features, self.cav_mask, out.sent
             )
             self.last_head = head
             self.rsu_confidence = self.detector.confidence_from(head)
@@ -679,9 +680,13 @@ class CollaborativePeriods:
     # -- outcomes -----------------------------------------------------------------------
     def detections(self) -> list[np.ndarray]:
         """Detections of the current fused map per environment ([N, 6], RSU frame)."""
-        if self.last_head is None:
+        if self.last_head is None:  # before the first start, or a learned fusion's first step
             with torch.no_grad():
-                self.last_head = self.detector.heads(self.rsu_features)
+                self.last_head = (
+                    self.incremental.head_output()
+                    if self.incremental is not None
+                    else self.detector.heads(self.rsu_features)
+                )
         return detect(self.last_head, self.config.perception)
 
     def wanted_delivered(self, threshold: float) -> tuple[np.ndarray, np.ndarray]:
