@@ -145,3 +145,46 @@ def test_cli_refuses_env_workers_it_cannot_use(tmp_path, tiny_recording, extra, 
     assert result.returncode != 0
     assert message in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "logs").exists()
+
+
+def test_a_worker_runs_this_package_from_any_working_directory(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path, monkeypatch
+):
+    """From a directory holding another ``racooper_sumo`` (a second checkout), the workers
+    still import the package the caller runs: the same numbers as the shards here."""
+    decoy = tmp_path / "racooper_sumo"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("raise ImportError('the decoy checkout')\n")
+    monkeypatch.chdir(tmp_path)
+    kwargs = dict(detector_path=untrained_detector_path, indices=range(4))
+    sharded = ShardedRACooperEnv(2, quick_config, tiny_recording, 1, **kwargs)
+    here = BatchedRACooperEnv(2, quick_config, tiny_recording, **kwargs)
+    try:
+        actions = _actions(here, 3)
+        for got, want in zip(_run(sharded, actions)[1:], _run(here, actions)[1:], strict=True):
+            np.testing.assert_array_equal(got[1], want[1])
+    finally:
+        sharded.close()
+        here.close()
+
+
+def test_a_frame_is_encoded_once_whatever_worker_plays_it(
+    quick_config, tiny_recording, untrained_detector_path
+):
+    """Environments 0-1 and 2 of 3 start at frames 0, 2 and 4 of 6 and play on, so the first
+    worker reaches frame 4 after the second encoded it: it takes the second's encoding, and
+    the two encode together what one process does."""
+    kwargs = dict(detector_path=untrained_detector_path, indices=range(6))
+    sharded = ShardedRACooperEnv(3, quick_config, tiny_recording, 2, **kwargs)
+    here = BatchedRACooperEnv(3, quick_config, tiny_recording, **kwargs)
+    try:
+        actions = _actions(here, 4 * quick_config.timing.steps_per_period)
+        for got, want in zip(_run(sharded, actions)[1:], _run(here, actions)[1:], strict=True):
+            # Two shards against one batch: BLAS rounding only (see the module).
+            np.testing.assert_allclose(got[0], want[0], rtol=1e-5, atol=1e-6)
+        (encoded_0, held_0), (encoded_1, held_1) = sharded.frames_encoded()
+        assert encoded_0 + encoded_1 == here._recorded.encoded == len(here._recorded.cache)
+        assert held_0 > encoded_0 and held_1 > encoded_1  # each holds frames the other encoded
+    finally:
+        sharded.close()
+        here.close()

@@ -133,14 +133,22 @@ def detector_from_message(message: tuple):
 def spawn_worker(module: str, entry: str):
     """A fresh interpreter (``python -c``, not a multiprocessing child: the caller's script
     needs no ``__main__`` guard) running ``module.entry(fd)`` on one end of a socket pair.
-    Returns (its process, the pickling connection to it)."""
+    It imports this very package: its directory goes first on the worker's path (``-c`` puts
+    the working directory first, where another checkout may lie). Returns (its process, the
+    pickling connection to it)."""
     import socket
     import subprocess
     import sys
     from multiprocessing.connection import Connection
 
+    import racooper_sumo
+
+    root = str(Path(racooper_sumo.__file__).resolve().parent.parent)
     parent, child = socket.socketpair()
-    code = f"from {module} import {entry}; {entry}({child.fileno()})"
+    code = (
+        f"import sys; sys.path.insert(0, {root!r}); "
+        f"from {module} import {entry}; {entry}({child.fileno()})"
+    )
     process = subprocess.Popen(
         [sys.executable, "-c", code], pass_fds=(child.fileno(),), close_fds=True
     )
@@ -295,12 +303,17 @@ class RecordedFrames:
                 f"{len(self.dataset)} frames; pass indices in [0, {len(self.dataset)})"
             )
         self.cache: dict[int, _PeriodFrame] = {}
+        self.encoded = 0
+        """Frames loaded (encoded) here; `add` brings in frames loaded elsewhere."""
+        self._fresh: list[int] = []
         self.max_speed_mps = max_speed_of(read_provenance(root))
 
     def get(self, position: int) -> _PeriodFrame:
         index = self.indices[position % len(self.indices)]
         if index not in self.cache:
             self.cache[index] = self._load(index)
+            self.encoded += 1
+            self._fresh.append(index)
         frame = self.cache[index]
         if isinstance(frame.encoded, SparseEncoding):  # loaded as it is (`start_sparse`)
             encoded = frame.encoded
@@ -317,6 +330,18 @@ class RecordedFrames:
             frame.gt_boxes,
             frame.rsu_xy_m,
         )
+
+    def take_fresh(self) -> dict[int, _PeriodFrame]:
+        """The frames loaded here since the last call, as cached (for another process)."""
+        fresh = {index: self.cache[index] for index in self._fresh}
+        self._fresh = []
+        return fresh
+
+    def add(self, frames: dict[int, _PeriodFrame]) -> None:
+        """Cache frames another process loaded from the same recording with the same detector
+        and settings (`take_fresh` there): the same frames, so a frame is encoded once."""
+        for index, frame in frames.items():
+            self.cache.setdefault(index, frame)
 
     def _load(self, index: int) -> _PeriodFrame:
         from racooper_sumo.recorded import cav_links, slot_sample
