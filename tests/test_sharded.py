@@ -166,25 +166,3 @@ def test_a_worker_runs_this_package_from_any_working_directory(
     finally:
         sharded.close()
         here.close()
-
-
-def test_a_frame_is_encoded_once_whatever_worker_plays_it(
-    quick_config, tiny_recording, untrained_detector_path
-):
-    """Environments 0-1 and 2 of 3 start at frames 0, 2 and 4 of 6 and play on, so the first
-    worker reaches frame 4 after the second encoded it: it takes the second's encoding, and
-    the two encode together what one process does."""
-    kwargs = dict(detector_path=untrained_detector_path, indices=range(6))
-    sharded = ShardedRACooperEnv(3, quick_config, tiny_recording, 2, **kwargs)
-    here = BatchedRACooperEnv(3, quick_config, tiny_recording, **kwargs)
-    try:
-        actions = _actions(here, 4 * quick_config.timing.steps_per_period)
-        for got, want in zip(_run(sharded, actions)[1:], _run(here, actions)[1:], strict=True):
-            # Two shards against one batch: BLAS rounding only (see the module).
-            np.testing.assert_allclose(got[0], want[0], rtol=1e-5, atol=1e-6)
-        (encoded_0, held_0), (encoded_1, held_1) = sharded.frames_encoded()
-        assert encoded_0 + encoded_1 == here._recorded.encoded == len(here._recorded.cache)
-        assert held_0 > encoded_0 and held_1 > encoded_1  # each holds frames the other encoded
-    finally:
-        sharded.close()
-        here.close()

@@ -303,17 +303,12 @@ class RecordedFrames:
                 f"{len(self.dataset)} frames; pass indices in [0, {len(self.dataset)})"
             )
         self.cache: dict[int, _PeriodFrame] = {}
-        self.encoded = 0
-        """Frames loaded (encoded) here; `add` brings in frames loaded elsewhere."""
-        self._fresh: list[int] = []
         self.max_speed_mps = max_speed_of(read_provenance(root))
 
     def get(self, position: int) -> _PeriodFrame:
         index = self.indices[position % len(self.indices)]
         if index not in self.cache:
             self.cache[index] = self._load(index)
-            self.encoded += 1
-            self._fresh.append(index)
         frame = self.cache[index]
         if isinstance(frame.encoded, SparseEncoding):  # loaded as it is (`start_sparse`)
             encoded = frame.encoded
@@ -330,18 +325,6 @@ class RecordedFrames:
             frame.gt_boxes,
             frame.rsu_xy_m,
         )
-
-    def take_fresh(self) -> dict[int, _PeriodFrame]:
-        """The frames loaded here since the last call, as cached (for another process)."""
-        fresh = {index: self.cache[index] for index in self._fresh}
-        self._fresh = []
-        return fresh
-
-    def add(self, frames: dict[int, _PeriodFrame]) -> None:
-        """Cache frames another process loaded from the same recording with the same detector
-        and settings (`take_fresh` there): the same frames, so a frame is encoded once."""
-        for index, frame in frames.items():
-            self.cache.setdefault(index, frame)
 
     def _load(self, index: int) -> _PeriodFrame:
         from racooper_sumo.recorded import cav_links, slot_sample

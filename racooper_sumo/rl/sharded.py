@@ -13,12 +13,6 @@ in another order than many (differences of 1e-7 in a reward). So the same seed g
 numbers at the same number of workers; ``workers=1`` is `BatchedRACooperEnv` itself, in this
 process. Live SUMO sources share one simulation across environments and are not sharded.
 
-Frames: a frame a worker encodes goes, with its answer, to the other workers, which cache it
-with their next command (`RecordedFrames.take_fresh` / `add`): every environment's window of
-frames overlaps other shards', and each worker would otherwise encode nearly every frame of
-the recording itself (the backbone, about 0.3 s a frame at one thread). The same code on the
-same frame gives the same encoding, so the numbers do not change.
-
 The workers are fresh interpreters (``python -c``), like `rl.env.LiveFramesWorker`, talking
 over a socket pair; an error in a worker is raised here with its message (a ValueError as a
 ValueError, so the command line reports bad input in one line).
@@ -26,7 +20,6 @@ ValueError, so the command line reports bad input in one line).
 
 from __future__ import annotations
 
-import pickle
 from collections.abc import Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -80,19 +73,8 @@ def worker_main(fd: int) -> None:
         except Exception as exc:  # reported in the parent, which raises it
             _send(conn, ("error", (type(exc).__name__, str(exc))))
             return
-        frames = env._recorded
-
-        def handle(command: str, argument):
-            if command == "encoded":
-                return frames.encoded, len(frames.cache)
-            shared, argument = argument
-            for blob in shared:
-                frames.add(pickle.loads(blob))
-            answer = env.reset(argument) if command == "reset" else env.step(argument)
-            fresh = frames.take_fresh()
-            return answer, pickle.dumps(fresh, pickle.HIGHEST_PROTOCOL) if fresh else None
-
-        serve(conn, handle)
+        commands = {"reset": env.reset, "step": env.step}
+        serve(conn, lambda command, argument: commands[command](argument))
     except (EOFError, KeyboardInterrupt):
         pass
     finally:
@@ -212,43 +194,24 @@ class ShardedRACooperEnv:
             self.close()
             raise
         self.single_observation_space, self.single_action_space = spaces[0]
-        self._shared: list[list[bytes]] = [[] for _ in self._workers]
-        """Per worker, the frames the others encoded since its last command (pickled)."""
 
-    def _all(self, command: str, arguments: Sequence[Any]) -> list[Any]:
-        """``command`` to every worker with its argument and the frames the others encoded;
-        their answers, whose freshly encoded frames go to the others next time."""
-        for worker, shared, argument in zip(self._workers, self._shared, arguments, strict=True):
-            worker.send((command, (shared, argument)))
-        self._shared = [[] for _ in self._workers]
-        answers = []
-        for index, worker in enumerate(self._workers):
-            answer, fresh = worker.receive()
-            answers.append(answer)
-            if fresh is not None:
-                for other, shared in enumerate(self._shared):
-                    if other != index:
-                        shared.append(fresh)
-        return answers
-
-    def frames_encoded(self) -> list[tuple[int, int]]:
-        """Per worker, (frames it encoded, frames it holds)."""
-        for worker in self._workers:
-            worker.send(("encoded", None))
-        return [tuple(worker.receive()) for worker in self._workers]
+    def _all(self, messages: Sequence[tuple[str, Any]]) -> list[Any]:
+        for worker, message in zip(self._workers, messages, strict=True):
+            worker.send(message)
+        return [worker.receive() for worker in self._workers]
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start a period in every env; ``seed`` restarts all streams, as
         `BatchedRACooperEnv.reset` does."""
         del options
-        answers = self._all("reset", [seed] * len(self._workers))
+        answers = self._all([("reset", seed)] * len(self._workers))
         return np.concatenate([obs for obs, _ in answers]), {}
 
     def step(self, actions: np.ndarray):
         actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs, -1)
         bounds = np.cumsum([0, *self._sizes])
         answers = self._all(
-            "step", [actions[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+            [("step", actions[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         )
         obs = [answer[0] for answer in answers]
         joined = [np.concatenate([answer[j] for answer in answers]) for j in range(4)]
