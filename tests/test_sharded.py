@@ -151,7 +151,7 @@ def test_a_worker_runs_this_package_from_any_working_directory(
     quick_config, tiny_recording, untrained_detector_path, tmp_path, monkeypatch
 ):
     """From a directory holding another ``racooper_sumo`` (a second checkout), the workers
-    still import the package the caller runs: the same numbers as the shards here."""
+    still import the package the caller runs: the same numbers as the env in this process."""
     decoy = tmp_path / "racooper_sumo"
     decoy.mkdir()
     (decoy / "__init__.py").write_text("raise ImportError('the decoy checkout')\n")

@@ -249,7 +249,7 @@ class V2IChannel:
         Exactly 0 for padded slots. This is the CSI the allocator sees at decision time.
         """
         self._require_period("gain_lin")
-        return db_to_lin(self._large_scale_gain_db)[:, np.newaxis] * np.abs(self._fading) ** 2
+        return self.gains_of(self._fading)
 
     @property
     def noise_w(self) -> float:

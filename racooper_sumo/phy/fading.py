@@ -45,9 +45,16 @@ def doppler_correlation(
     return j0(2.0 * np.pi * doppler_hz * interval_s)
 
 
-def _complex_normal(shape: tuple[int, ...], rng: np.random.Generator) -> NDArray[np.complex128]:
-    """CN(0, 1) samples: real and imaginary parts each N(0, 1/2), so E|w|^2 = 1."""
-    return (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2.0)
+def _complex_normal(
+    shape: tuple[int, ...], rng: np.random.Generator, draws: tuple[int, ...] = ()
+) -> NDArray[np.complex128]:
+    """CN(0, 1) samples of ``shape``: real and imaginary parts each N(0, 1/2), so E|w|^2 = 1;
+    the real parts drawn first, then the imaginary ones. ``draws``: leading axes of as many
+    such draws in one call, shape [*draws, *shape], the numbers of as many calls one after
+    the other (numpy's Generator fills an array with the draws it would give one by one)."""
+    normal = rng.standard_normal((*draws, 2, *shape))
+    real, imaginary = np.moveaxis(normal, len(draws), 0)
+    return (real + 1j * imaginary) / np.sqrt(2.0)
 
 
 def initial_fading(
@@ -148,11 +155,8 @@ def fading_sequence(
     rho_full = _rho_per_coefficient(h, rho, "fading_sequence")
     shape = np.broadcast_shapes(h.shape, rho_full.shape)
     innovation_scale = np.sqrt(1.0 - rho_full**2)
-    # Same draws, in the same order, as num_substeps calls of advance_fading with this rng
-    # (each call's real parts, then its imaginary parts; numpy's Generator fills an array with
-    # the draws it would give one by one), so one draw serves every sub-step.
-    normal = rng.standard_normal((num_substeps, 2, *shape))
-    innovation = innovation_scale * ((normal[:, 0] + 1j * normal[:, 1]) / np.sqrt(2.0))
+    # Same draws, in the same order, as num_substeps calls of advance_fading with this rng.
+    innovation = innovation_scale * _complex_normal(shape, rng, draws=(num_substeps,))
     sequence = np.empty((num_substeps, *shape), dtype=np.complex128)
     for i in range(num_substeps):
         h = np.add(rho_full * h, innovation[i], out=sequence[i])

@@ -292,7 +292,7 @@ class CollaborativePeriods:
                 self.cav_features[env] = quantise(whole, bits).permute(0, 2, 3, 1)
             self.fused_cells[env, union_row, union_col] = frame.rsu_values
         confidence = torch.cat([frame.cav_confidence for frame in frames])
-        self._load_maps(env_ids, confidence, heads=[frame.heads for frame in frames])
+        self._load_maps(env_ids, confidence, starts=[frame.heads for frame in frames])
 
     def _set_links(
         self,
@@ -320,12 +320,13 @@ class CollaborativePeriods:
         env_ids: Sequence[int],
         cav_conf: torch.Tensor,
         reduced: torch.Tensor | None = None,
-        heads: list[HeadsStart] | None = None,
+        starts: list[HeadsStart] | None = None,
     ) -> None:
         """The rest of a start, once the features are in place: selection state, heads,
         RSU confidence, targets, L_det and the initial gains of ``env_ids``, from the sparse
         CAV confidences ``cav_conf`` [B, M, X, Y] and either the RSU's reduced maps
-        ``reduced`` [B, head_channels, X, Y] or (max fusion) the heads' start of each frame."""
+        ``reduced`` [B, head_channels, X, Y] or (max fusion) ``starts``, each frame's
+        `HeadsStart`."""
         ids = torch.as_tensor(list(env_ids), dtype=torch.long)
         cav_mask = self.cav_mask[ids]
         sent = self.selection.sent.clone()
@@ -335,15 +336,13 @@ class CollaborativePeriods:
         self.selection = SelectionState(
             cav_confidence=confidence, sent=sent, cav_mask=self.cav_mask.clone()
         )
-        if heads is not None:
-            head = self.incremental.load(ids, heads)
-            self.last_head = self.incremental.head_output()
-        elif self.incremental is not None:
-            head = self.incremental.reset(ids, reduced)
-            self.last_head = self.incremental.head_output()
-        else:
+        if self.incremental is None:
             head = self.detector.heads_on_reduced(reduced)
             self.last_head = None
+        else:
+            heads_now = self.incremental
+            head = heads_now.reset(ids, reduced) if starts is None else heads_now.load(ids, starts)
+            self.last_head = heads_now.head_output()
         rsu_confidence = self.detector.confidence_from(head)
         self.rsu_confidence[ids] = rsu_confidence
         targets = encode_targets(
