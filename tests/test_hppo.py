@@ -115,7 +115,7 @@ class BatchedToyVecEnv:
         obs[:, 0] = self.t / HORIZON
         return obs
 
-    def reset(self, seed: int | None = None):
+    def reset(self, seed: int | None = None, options: dict | None = None):
         self.t[:] = 0
         return self._obs(), {}
 

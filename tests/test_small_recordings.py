@@ -14,7 +14,7 @@ from grid32 import QUICK_TOML
 from racooper_sumo.cli import BUNDLED_NET, main
 from racooper_sumo.config import SimConfig
 from racooper_sumo.perception.datasets import V2XSimDataset
-from racooper_sumo.rl.env import BatchedRACooperEnv
+from racooper_sumo.rl.env import BatchedRACooperEnv, frame_shares
 from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig
 
 M, K = SimConfig().channel.num_links, SimConfig().channel.num_rbs
@@ -172,9 +172,11 @@ def test_frame_source_refuses_frames_past_the_last(one_scene_recording, untraine
 
 
 def test_cursors_wrap_over_few_frames(quick_config, two_scene_recording, untrained_detector_path):
-    """Two environments on three frames each play them in order from their own start, round
-    and round: the frame of draw n is indices[(start + n) % 3], its boxes the dataset's."""
-    indices = [5, 6, 7]
+    """Two environments on five frames each play their own share in order, round and round:
+    environment 0 frames 0-1, environment 1 frames 2-4 (`frame_shares`); the frame of draw n
+    is indices[start + n % size], its boxes the dataset's. A reset that says how many periods
+    were played goes on from there."""
+    indices = [3, 4, 5, 6, 7]
     env = BatchedRACooperEnv(
         2,
         quick_config,
@@ -183,10 +185,35 @@ def test_cursors_wrap_over_few_frames(quick_config, two_scene_recording, untrain
         indices=indices,
     )
     dataset = V2XSimDataset(two_scene_recording, quick_config.perception.grid_half_extent_m)
-    for env_id, start in enumerate((0, 1)):
+
+    def plays(env_id: int, start: int, size: int, first: int) -> None:
         cursor = env.sources[env_id]
-        for n in range(7):
+        for n in range(first, first + 7):
             frame = cursor.next()
-            want = dataset[indices[(start + n) % 3]].gt_boxes
+            want = dataset[indices[start + n % size]].gt_boxes
             np.testing.assert_array_equal(frame.gt_boxes, want)
+
+    for env_id, (start, size) in enumerate([(0, 2), (2, 3)]):
+        plays(env_id, start, size, 0)
+    env.reset(seed=3, options={"periods_played": 4})
+    for env_id, (start, size) in enumerate([(0, 2), (2, 3)]):
+        plays(env_id, start, size, 5)  # the reset started period 4 already
+    with pytest.raises(ValueError, match="periods_played=-1"):
+        env.reset(seed=3, options={"periods_played": -1})
     env.close()
+
+
+@pytest.mark.parametrize("length,total", [(5, 2), (12, 5), (2700, 10), (3, 5), (4, 4)])
+def test_frame_shares_cover_every_frame_once_within_one_of_each_other(length, total):
+    shares = frame_shares(length, total)
+    assert len(shares) == total
+    if length >= total:
+        covered = [start + j for start, size in shares for j in range(size)]
+        assert covered == list(range(length))  # contiguous, in order, each frame once
+        sizes = [size for _, size in shares]
+        assert max(sizes) - min(sizes) <= 1
+    else:  # one frame each, dealt as evenly
+        counts = np.bincount([start for start, _ in shares], minlength=length)
+        assert all(size == 1 for _, size in shares) and counts.max() - counts.min() <= 1
+    # The first period of environment i is the frame it started on before shares existed.
+    assert [start for start, _ in shares] == [(i * length) // total for i in range(total)]

@@ -223,3 +223,33 @@ def test_train_reward_option_sets_the_reward_trained_on(
     )  # fmt: skip
     assert code == 0, capsys.readouterr().err
     assert seen == {"reward": "det_drop"}
+
+
+def test_training_in_blocks_walks_every_training_frame(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path, monkeypatch
+):
+    """A run validated every few episodes resets its envs at each block (so that a resumed run
+    reproduces it); the frames go on across those resets, so every training frame is played,
+    not each environment's first one again and again."""
+    from racooper_sumo.rl.env import RecordedFrames
+
+    played: list[int] = []
+    get = RecordedFrames.get
+
+    def spy(self, position):
+        played.append(self.indices[position % len(self.indices)])
+        return get(self, position)
+
+    monkeypatch.setattr(RecordedFrames, "get", spy)
+    split = split_by_scene(V2XSimDataset(tiny_recording), val_frames=2, test_frames=3)
+    train = list(split.train)
+    episodes = 2 * len(train)  # two envs: each plays len(train) periods over its share
+    train_racooper(
+        quick_config, tiny_recording, train, split.val, episodes, tmp_path / "p.pt",
+        tmp_path / "logs", num_envs=2, val_every=2,
+        hppo=HPPOConfig(hidden_sizes=(16,), update_every_episodes=2, seed=0),
+        detector_path=untrained_detector_path, log=lambda _: None,
+    )  # fmt: skip
+    counts = {index: played.count(index) for index in train}
+    assert min(counts.values()) >= 1, counts  # every training frame, not 2 of them
+    assert set(played) <= set(train) | set(split.val)

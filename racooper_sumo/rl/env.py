@@ -353,18 +353,44 @@ class RecordedFrames:
 
 
 class _Cursor:
-    """One environment's place in a shared `RecordedFrames`."""
+    """One environment's place in a shared `RecordedFrames`: it plays the frames at positions
+    ``start, start + 1, .., start + size - 1`` in order, round and round, its ``played``-th
+    period first."""
 
-    def __init__(self, frames: RecordedFrames, start: int) -> None:
-        self.frames, self.position = frames, start
+    def __init__(self, frames: RecordedFrames, start: int, size: int, played: int = 0) -> None:
+        self.frames, self.start, self.size, self.played = frames, start, size, played
 
     def next(self) -> _PeriodFrame:
-        frame = self.frames.get(self.position)
-        self.position += 1
+        frame = self.frames.get(self.start + self.played % self.size)
+        self.played += 1
         return frame
 
     def close(self) -> None:
         self.frames.cache.clear()
+
+
+def frame_shares(length: int, total: int) -> list[tuple[int, int]]:
+    """(start, size) of each of ``total`` environments' shares of a recording's ``length``
+    frames: contiguous, in order, sizes within one of each other. Environment i plays only its
+    share, so each frame is played by one environment and, over many periods, about equally
+    often (to within one part in the share's size), and a worker process caches only its
+    environments' frames (`rl.sharded`). With more environments than frames, each plays one
+    frame, the frames dealt as evenly."""
+    if length >= total:
+        edges = [(i * length) // total for i in range(total + 1)]
+        return [(a, b - a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    return [((i * length) // total, 1) for i in range(total)]
+
+
+def periods_played_option(options: dict | None) -> int:
+    """``options["periods_played"]`` of a reset: a whole number >= 0, 0 when absent."""
+    played = (options or {}).get("periods_played", 0)
+    if not (isinstance(played, int | np.integer) and not isinstance(played, bool) and played >= 0):
+        raise ValueError(
+            f"reset options periods_played={played!r}: pass a whole number >= 0 (the periods "
+            "each environment played before this reset)"
+        )
+    return int(played)
 
 
 def _is_live(source: str | Path) -> bool:
@@ -377,11 +403,13 @@ class BatchedRACooperEnv:
     Vector-env API with same-step autoreset (gymnasium's AutoresetMode.SAME_STEP): when an
     episode ends in `step`, the returned observation is already the next episode's first one
     and ``infos["final_obs"][i]`` holds the last one. Environment i plays its own frames: with
-    a recording, frames ``indices[i * len / N:]`` onwards in order; live, the N environments
-    share one SUMO run, its periods dealt round-robin. libsumo runs one simulation per process:
-    the first live environment of a process runs SUMO in it, every later one (while the first
-    is open) in a worker process of its own (`LiveFramesWorker`), so several live environments,
-    gymnasium's ``check_env`` and stable-baselines3's ``make_vec_env`` work in one process.
+    a recording, its share ``indices[i * len / N : (i + 1) * len / N]`` in order, round and
+    round (`frame_shares`), going on across resets from ``options["periods_played"]``; live,
+    the N environments share one SUMO run, its periods dealt round-robin. libsumo runs one
+    simulation per process: the first live environment of a process runs SUMO in it, every
+    later one (while the first is open) in a worker process of its own (`LiveFramesWorker`),
+    so several live environments, gymnasium's ``check_env`` and stable-baselines3's
+    ``make_vec_env`` work in one process.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
@@ -438,8 +466,12 @@ class BatchedRACooperEnv:
         self.episode_return = np.zeros(num_envs)
         self.episode_length = np.zeros(num_envs, dtype=np.int64)
 
-    def reseed(self, seed: int) -> None:
-        """Restart every random stream and frame sequence from ``seed`` (one SeedSequence)."""
+    def reseed(self, seed: int, periods_played: int = 0) -> None:
+        """Restart every random stream from ``seed`` (one SeedSequence). A recording's frame
+        sequences go on from ``periods_played``: each environment plays its share of the
+        frames (`frame_shares`) as if it had played that many periods since its first one,
+        so a run that resets between blocks of training (`rl.ppo`) still walks the whole
+        recording. A live source's frames follow the SUMO run of ``seed``."""
         config = self.config
         first, total = self.shard_of
         frame_seq, channel_seq = np.random.SeedSequence(seed).spawn(2)
@@ -462,9 +494,9 @@ class BatchedRACooperEnv:
                     config, Path(self.source), self.detector, self.indices
                 )
             frames = self._recorded
-            length = len(frames.indices)
             self.sources = [
-                _Cursor(frames, (i * length) // total) for i in range(first, first + self.num_envs)
+                _Cursor(frames, start, size, periods_played)
+                for start, size in frame_shares(len(frames.indices), total)[first:][: self.num_envs]
             ]
         self.channels = [
             V2IChannel(config.channel, config.timing.substep_s, np.random.default_rng(seq))
@@ -504,10 +536,10 @@ class BatchedRACooperEnv:
         return np.clip(obs, -OBS_BOUND, OBS_BOUND)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start a period in every env; ``seed`` restarts all streams (see `reseed`)."""
-        del options
+        """Start a period in every env; ``seed`` restarts all streams (see `reseed`), the
+        recording's frames from ``options["periods_played"]`` (0 when not given)."""
         if seed is not None:
-            self.reseed(seed)
+            self.reseed(seed, periods_played_option(options))
         self._start(range(self.num_envs))
         return self.observations(), {}
 
@@ -591,7 +623,7 @@ class RACooperEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None:
-            self._batched.reseed(seed)
+            self._batched.reseed(seed, periods_played_option(options))
         self._batched._start([0])
         return self._batched.observations()[0], {}
 

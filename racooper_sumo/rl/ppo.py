@@ -27,7 +27,10 @@ episode end, so the advantages of real steps never flow through it.
 
 Randomness: the agent's one ``torch.Generator`` draws every action and minibatch permutation;
 the global torch and numpy RNGs are never read. Vector-environment resets are seeded from
-(seed, number of resets so far).
+(seed, number of resets so far) and tell the env how many periods each sub-environment has
+played (``options={"periods_played": episodes done // N}``), so a recording's frames go on
+where the last block of training left them: a run validated every 500 episodes walks the
+whole recording, not its first 500 frames 40 times over.
 
 Threads: on a machine with more than one CPU core for the process, a second Python thread
 runs the power level's update beside the RB level's (each level's minibatch orders drawn
@@ -262,7 +265,8 @@ def train_hppo(
 
     if agent._in_flight is None or agent._in_flight.env is not vec_env:
         reset_seed = int(np.random.SeedSequence([cfg.seed, agent.env_resets]).generate_state(1)[0])
-        obs, _ = vec_env.reset(seed=reset_seed)
+        played = agent.episodes_done // num_envs
+        obs, _ = vec_env.reset(seed=reset_seed, options={"periods_played": played})
         agent.env_resets += 1
         agent._in_flight = InFlight(vec_env, obs_batch(obs, num_envs, obs_dim), agent)
     flight = agent._in_flight

@@ -73,7 +73,7 @@ def worker_main(fd: int) -> None:
         except Exception as exc:  # reported in the parent, which raises it
             _send(conn, ("error", (type(exc).__name__, str(exc))))
             return
-        commands = {"reset": env.reset, "step": env.step}
+        commands = {"reset": lambda argument: env.reset(*argument), "step": env.step}
         serve(conn, lambda command, argument: commands[command](argument))
     except (EOFError, KeyboardInterrupt):
         pass
@@ -201,10 +201,9 @@ class ShardedRACooperEnv:
         return [worker.receive() for worker in self._workers]
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start a period in every env; ``seed`` restarts all streams, as
-        `BatchedRACooperEnv.reset` does."""
-        del options
-        answers = self._all([("reset", seed)] * len(self._workers))
+        """Start a period in every env; ``seed`` restarts all streams and ``options`` go on to
+        the shards, as `BatchedRACooperEnv.reset` takes them."""
+        answers = self._all([("reset", (seed, options))] * len(self._workers))
         return np.concatenate([obs for obs, _ in answers]), {}
 
     def step(self, actions: np.ndarray):

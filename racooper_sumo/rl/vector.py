@@ -8,8 +8,8 @@ apart. ``info["reward_terms"]`` (a dict of floats), when present, is summed per 
 reported in `rl.ppo.EpisodeRecord`.
 
 Training runs on a batched vector environment with gymnasium's ``VectorEnv`` API (``num_envs``,
-``reset(seed=...) -> (obs [N, D], infos)``, ``step(actions [N, 2M]) -> (obs, rewards [N],
-terminated [N], truncated [N], infos)``) and **same-step autoreset**
+``reset(seed=..., options=...) -> (obs [N, D], infos)``, ``step(actions [N, 2M]) -> (obs,
+rewards [N], terminated [N], truncated [N], infos)``) and **same-step autoreset**
 (``gymnasium.vector.AutoresetMode.SAME_STEP``): when sub-environment i ends an episode inside
 ``step()``, the returned ``obs[i]`` is already the first observation of its next episode,
 ``infos["final_obs"][i]`` holds the episode's last observation (an object array with ``None``
@@ -19,6 +19,9 @@ as ``infos`` (without it, ``infos`` itself is read as that step's info).
 ``gymnasium.vector.SyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP)`` satisfies this;
 a vector environment that declares another mode in ``metadata["autoreset_mode"]`` is refused.
 :func:`as_vector_env` drives a single ``gymnasium.Env`` through the same path.
+The learner's resets pass ``options={"periods_played": k}``, the periods each sub-environment
+has played so far (episodes done / N): an environment that plays a fixed list of frames goes
+on from there instead of replaying its first ones (`rl.env`); others may ignore it.
 """
 
 from __future__ import annotations
