@@ -296,8 +296,6 @@ def train_hppo(
                 buf.power[step] = power
                 buf.logp_rb[step] = log_prob(rb_logits, rb)
                 buf.logp_power[step] = log_prob(power_logits, power)
-                buf.value_rb[step] = rb_level.value(s_eta)
-                buf.value_power[step] = power_level.value(s_p)
 
             next_obs, rewards, terminated, truncated, infos = vec_env.step(
                 torch.cat([rb, power], dim=1).numpy()
@@ -351,6 +349,12 @@ def train_hppo(
             cut_rb = rb_level.value(flight.obs)
             cut_power = power_level.value(power_level_state(flight.obs, rb_at_cut, num_rbs))
         batch = buf.first(step)
+        # The critics' values of the rollout's states, in one pass each: the weights did not
+        # change during the rollout, so these are the values each step would have computed (to
+        # float rounding: 2,000 rows sum in another order than 10). One call, not one a step.
+        with torch.no_grad():
+            batch.value_rb.copy_(rb_level.value(batch.s_eta.flatten(0, 1)).view(step, -1))
+            batch.value_power.copy_(power_level.value(batch.s_p.flatten(0, 1)).view(step, -1))
 
         # 2. Advantages: GAE per level, the same rewards, each level's own critic. Inside an
         # episode the next state's value is the next step's; at an episode end it is the
