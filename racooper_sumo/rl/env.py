@@ -309,6 +309,7 @@ class RecordedFrames:
         index = self.indices[position % len(self.indices)]
         if index not in self.cache:
             self.cache[index] = self._load(index)
+            trim_heap()
         frame = self.cache[index]
         if isinstance(frame.encoded, SparseEncoding):  # loaded as it is (`start_sparse`)
             encoded = frame.encoded
@@ -367,6 +368,29 @@ class _Cursor:
 
     def close(self) -> None:
         self.frames.cache.clear()
+
+
+def trim_heap() -> None:
+    """Hand the C heap's free pages back to the system (glibc's ``malloc_trim``; nothing where
+    the C library has none). A frame's encoding frees about 100 MB of temporaries around the
+    few MB its cache entry keeps, and the holes they leave stay resident: without this a
+    worker's memory grew about twice as fast as its frame cache (measured on `data/rec64`, 50
+    frames: +302 MB resident for 115 MB of cached tensors, +158 MB with it). The numbers do
+    not change: only where freed memory sits."""
+    global _LIBC
+    if _LIBC is None:
+        import ctypes
+        import ctypes.util
+
+        name = ctypes.util.find_library("c")
+        library = ctypes.CDLL(name) if name else None
+        _LIBC = library if library is not None and hasattr(library, "malloc_trim") else False
+    if _LIBC:
+        _LIBC.malloc_trim(0)
+
+
+_LIBC: Any = None
+"""The C library, once `trim_heap` has looked for it (False: none with ``malloc_trim``)."""
 
 
 def frame_shares(length: int, total: int) -> list[tuple[int, int]]:
