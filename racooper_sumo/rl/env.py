@@ -23,6 +23,7 @@ position) are `recorded.cav_links`, as in the evaluation on recorded frames (`ru
 
 from __future__ import annotations
 
+import functools
 import pickle
 from collections.abc import Sequence
 from pathlib import Path
@@ -377,20 +378,20 @@ def trim_heap() -> None:
     worker's memory grew about twice as fast as its frame cache (measured on `data/rec64`, 50
     frames: +302 MB resident for 115 MB of cached tensors, +158 MB with it). The numbers do
     not change: only where freed memory sits."""
-    global _LIBC
-    if _LIBC is None:
-        import ctypes
-        import ctypes.util
-
-        name = ctypes.util.find_library("c")
-        library = ctypes.CDLL(name) if name else None
-        _LIBC = library if library is not None and hasattr(library, "malloc_trim") else False
-    if _LIBC:
-        _LIBC.malloc_trim(0)
+    library = _c_library()
+    if library is not None:
+        library.malloc_trim(0)
 
 
-_LIBC: Any = None
-"""The C library, once `trim_heap` has looked for it (False: none with ``malloc_trim``)."""
+@functools.cache
+def _c_library() -> Any:
+    """The C library, if it has ``malloc_trim`` (glibc), else None; looked up once."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    library = ctypes.CDLL(name) if name else None
+    return library if library is not None and hasattr(library, "malloc_trim") else None
 
 
 def frame_shares(length: int, total: int) -> list[tuple[int, int]]:
