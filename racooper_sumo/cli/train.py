@@ -108,6 +108,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         trained = model.num_timesteps // config.timing.steps_per_period
         print(f"trained {trained} episodes (whole rollouts); wrote {out}")
         return 0
+    encodings = _encodings_folder(args)
     print(
         f"training HPPO for {args.episodes} episodes on {len(split.train)} frames of {args.data} "
         f"({config.channel.bandwidth_hz / 1e6:g} MHz, {args.envs} envs in "
@@ -129,9 +130,31 @@ def _cmd_train(args: argparse.Namespace) -> int:
         resume=args.resume,
         detector_path=args.weights,
         env_workers=env_workers,
+        encodings=encodings,
     )
     print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
+
+
+def _encodings_folder(args: argparse.Namespace) -> Path | None:
+    """The folder of ``--encodings`` (default: the recording's ``encodings/``), made and
+    checked writable now rather than at a frame's first visit; None for ``off``."""
+    from racooper_sumo.rl.encoding_store import STORE_DIR
+
+    if args.encodings == "off":
+        return None
+    folder = Path(args.encodings) if args.encodings is not None else args.data / STORE_DIR
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / ".write-check"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(
+            f"--encodings {folder}: cannot write there ({exc.strerror or exc}); pass a "
+            "writable folder, or --encodings off to encode every frame in each run"
+        ) from None
+    return folder
 
 
 def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
@@ -226,6 +249,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         help=f"HPPO on a recording: processes the envs are stepped in, a core each "
         f"({DEFAULT_ENV_WORKERS}, at most --envs; 1: in this process). The same seed gives the "
         "same weights at the same count",
+    )
+    train.add_argument(
+        "--encodings",
+        metavar="DIR|off",
+        help="HPPO on a recording: folder where each frame's encoding is kept between runs, "
+        "so a later run reads it instead of encoding the frame again (default: the "
+        "recording's encodings/, about 2.3 MB a frame; the same weights either way; off: none)",
     )
     train.add_argument(
         "--threads",

@@ -40,6 +40,7 @@ from racooper_sumo.perception.detector import EncodedBatch, encode_batch, load_d
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.phy.period_channel import draw_period_channel
 from racooper_sumo.rl.allocators import NO_RB
+from racooper_sumo.rl.encoding_store import EncodingStore
 from racooper_sumo.rl.period import (
     CollaborativePeriods,
     SparseEncoding,
@@ -283,10 +284,18 @@ class RecordedFrames:
     encoder output is 512 values a cell for each of the 1 + M agents, 10 MB a frame). With
     attention fusion, which reads every cell, the voxelised frame (packed occupancy, about
     100 kB) is cached instead and encoded whenever an episode starts.
+
+    With ``store`` (`rl.encoding_store.EncodingStore`), a sparse encoding met in an earlier run
+    is read from disk instead of encoded, and one encoded here is written there.
     """
 
     def __init__(
-        self, config: SimConfig, root: Path, detector, indices: Sequence[int] | None
+        self,
+        config: SimConfig,
+        root: Path,
+        detector,
+        indices: Sequence[int] | None,
+        store: EncodingStore | None = None,
     ) -> None:
         from racooper_sumo.perception.datasets import V2XSimDataset, read_provenance
         from racooper_sumo.recorded import max_speed_of
@@ -305,6 +314,7 @@ class RecordedFrames:
             )
         self.cache: dict[int, _PeriodFrame] = {}
         self.max_speed_mps = max_speed_of(read_provenance(root))
+        self.store = store
 
     def get(self, position: int) -> _PeriodFrame:
         index = self.indices[position % len(self.indices)]
@@ -336,9 +346,7 @@ class RecordedFrames:
         links = cav_links(self.dataset, index, config.channel.num_links, self.max_speed_mps)
         sample = slot_sample(frame, links.mask, config.perception)
         if self.detector.attention is None:
-            with torch.no_grad():
-                encoded = encode_batch(self.detector, [sample])
-            sample = SparseEncoding.of(self.detector, config, encoded)
+            sample = self._sparse_encoding(sample)
         return _PeriodFrame(
             links.ids,
             links.x_m,
@@ -349,6 +357,19 @@ class RecordedFrames:
             frame.gt_boxes,
             links.rsu_xy_m,
         )
+
+    def _sparse_encoding(self, sample) -> SparseEncoding:
+        path = self.store.path_of(sample) if self.store is not None else None
+        if path is not None:
+            stored = self.store.read(path)
+            if stored is not None:
+                return stored
+        with torch.no_grad():
+            encoded = encode_batch(self.detector, [sample])
+        sparse = SparseEncoding.of(self.detector, self.config, encoded)
+        if path is not None:
+            self.store.write(path, sparse)
+        return sparse
 
     def close(self) -> None:
         self.cache.clear()
@@ -450,6 +471,7 @@ class BatchedRACooperEnv:
         seed: int | None = None,
         detector=None,
         shard_of: tuple[int, int] | None = None,
+        encodings: str | Path | None = None,
     ) -> None:
         self.config = config or SimConfig()
         config = self.config
@@ -477,6 +499,8 @@ class BatchedRACooperEnv:
         self.single_action_space = spaces.MultiDiscrete([k] * m + [p] * m)
         self.num_links = m
         self.source, self.indices = source, indices
+        self.encodings = encodings
+        """Folder of a recording's stored sparse encodings (`rl.encoding_store`), or None."""
         self.sources: list = []
         self._recorded: RecordedFrames | None = None
         self._live: LiveFrames | LiveFramesWorker | None = None
@@ -515,8 +539,11 @@ class BatchedRACooperEnv:
         else:
             # The frames and their cached encodings stay: only the cursors restart.
             if self._recorded is None:
+                store = None
+                if self.encodings is not None:
+                    store = EncodingStore(Path(self.encodings), self.detector, config)
                 self._recorded = RecordedFrames(
-                    config, Path(self.source), self.detector, self.indices
+                    config, Path(self.source), self.detector, self.indices, store
                 )
             frames = self._recorded
             self.sources = [

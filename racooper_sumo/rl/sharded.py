@@ -62,12 +62,12 @@ def worker_main(fd: int) -> None:
     conn = Connection(fd)
     env: BatchedRACooperEnv | None = None
     try:
-        num_envs, config, source, indices, seed, shard_of, *message = _recv(conn)
+        num_envs, config, source, indices, seed, shard_of, encodings, *message = _recv(conn)
         try:
             detector = detector_from_message(message)
             env = BatchedRACooperEnv(
                 num_envs, config, source=source, indices=indices, seed=seed,
-                detector=detector, shard_of=shard_of,
+                detector=detector, shard_of=shard_of, encodings=encodings,
             )  # fmt: skip
             _send(conn, ("ok", (env.single_observation_space, env.single_action_space)))
         except Exception as exc:  # reported in the parent, which raises it
@@ -158,6 +158,7 @@ class ShardedRACooperEnv:
         indices: Sequence[int] | None = None,
         seed: int | None = None,
         detector=None,
+        encodings: str | Path | None = None,
     ) -> None:
         self._workers: list[_Worker] = []
         if not (isinstance(workers, int) and 1 <= workers <= num_envs):
@@ -185,7 +186,7 @@ class ShardedRACooperEnv:
                 worker.send(
                     (
                         size, self.config, Path(source), indices, seed, (first, num_envs),
-                        *detector_message(self.detector),
+                        encodings, *detector_message(self.detector),
                     )
                 )  # fmt: skip
                 first += size
@@ -232,13 +233,11 @@ def training_env(
     workers: int,
     detector_path: str | Path | None = None,
     indices: Sequence[int] | None = None,
+    encodings: str | Path | None = None,
 ) -> BatchedRACooperEnv | ShardedRACooperEnv:
     """The training vector env: `BatchedRACooperEnv` in this process for one worker, else
     its environments over ``workers`` processes."""
+    options = {"detector_path": detector_path, "indices": indices, "encodings": encodings}
     if workers == 1:
-        return BatchedRACooperEnv(
-            num_envs, config, source=source, detector_path=detector_path, indices=indices
-        )
-    return ShardedRACooperEnv(
-        num_envs, config, source, workers, detector_path=detector_path, indices=indices
-    )
+        return BatchedRACooperEnv(num_envs, config, source=source, **options)
+    return ShardedRACooperEnv(num_envs, config, source, workers, **options)

@@ -86,17 +86,31 @@ def train_racooper(
     detector_path: Path | None = None,
     log: Callable[[str], None] = print,
     env_workers: int = 1,
+    encodings: Path | None = None,
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
     ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`).
     ``env_workers`` > 1 steps the training environments in as many processes
-    (`rl.sharded`; the same seed gives the same weights at the same count)."""
+    (`rl.sharded`; the same seed gives the same weights at the same count). ``encodings``:
+    a folder where the frames' sparse encodings are kept between runs
+    (`rl.encoding_store`; the same weights with or without it)."""
     check_resume(log_dir, resume)
     train_env = training_env(
-        num_envs, config, data, env_workers, detector_path=detector_path, indices=train_indices
+        num_envs,
+        config,
+        data,
+        env_workers,
+        detector_path=detector_path,
+        indices=train_indices,
+        encodings=encodings,
     )
     val_env = BatchedRACooperEnv(
-        len(val_indices), config, source=data, detector=train_env.detector, indices=val_indices
+        len(val_indices),
+        config,
+        source=data,
+        detector=train_env.detector,
+        indices=val_indices,
+        encodings=encodings,
     )
     try:
         return train_loop(
