@@ -110,6 +110,22 @@ def test_a_damaged_file_is_encoded_again_and_replaced(
     _assert_same(expected, store.read(path))
 
 
+def test_a_store_that_cannot_be_written_warns_once_and_the_frames_still_play(
+    quick_config, tiny_recording, untrained_detector_path, tmp_path
+):
+    detector = load_detector(untrained_detector_path, quick_config.perception)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    store = EncodingStore(blocker / "enc", detector, quick_config)  # under a file: no folder
+    plain = RecordedFrames(quick_config, tiny_recording, detector, [0, 1])
+    frames = RecordedFrames(quick_config, tiny_recording, detector, [0, 1], store)
+    with pytest.warns(UserWarning, match="cannot write") as caught:
+        played = [frames.get(i).encoded for i in range(2)]
+    assert len(caught) == 1
+    for i, encoding in enumerate(played):
+        _assert_same(plain.get(i).encoded, encoding)
+
+
 def test_training_gives_the_same_weights_with_and_without_the_store(
     quick_config, tiny_recording, untrained_detector_path, tmp_path
 ):

@@ -18,14 +18,17 @@ reward, another network, a resumed run, another env process) reads the file inst
 A file read is the encoding computed, to the bit (`torch.save` keeps every value and dtype).
 Files are written atomically (`io.torch_save_atomic`), so two env processes meeting the same
 frame, or a run stopped mid-write, leave either a whole file or none; a file that does not
-load (a disk fault) is encoded again and replaced. About 2.3 MB a frame at the defaults: 6 GB
-for `data/rec64`; deleting the folder frees it and costs only the encoding again.
+load (a disk fault) is encoded again and replaced, and a store that cannot be written (a full
+disk) warns once and the run goes on encoding. About 2.2 MB a frame at the defaults (5.8 GB
+for the 2,615 training and validation frames of `data/rec64`); deleting the folder frees it
+and costs only the encoding again.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import warnings
 from pathlib import Path
 
 import torch
@@ -65,6 +68,7 @@ class EncodingStore:
             digest.update(str(tuple(tensor.shape)).encode())
             digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
         self._prefix = digest.digest()
+        self._unwritable = False
 
     def path_of(self, sample: FrameSample) -> Path:
         """The file that holds (or will hold) the encoding of ``sample``."""
@@ -76,16 +80,24 @@ class EncodingStore:
     def read(self, path: Path) -> SparseEncoding | None:
         """The encoding stored at ``path``; None where there is none or it does not load."""
         try:
-            stored = torch.load(path, map_location="cpu", weights_only=True)
-            return _from_dict(stored)
-        except FileNotFoundError:
-            return None
-        except Exception:  # a damaged file: encoded again and replaced by the caller
+            return _from_dict(torch.load(path, map_location="cpu", weights_only=True))
+        except Exception:  # none yet, or a damaged file: encoded again and replaced
             return None
 
     def write(self, path: Path, encoding: SparseEncoding) -> None:
-        """Store ``encoding`` at ``path`` (atomically; the folder made if need be)."""
-        torch_save_atomic(_as_dict(encoding), path)
+        """Store ``encoding`` at ``path`` (atomically; the folder made if need be). Where the
+        store cannot be written, warn once and store nothing more: the run goes on."""
+        if self._unwritable:
+            return
+        try:
+            torch_save_atomic(_as_dict(encoding), path)
+        except OSError as exc:
+            self._unwritable = True
+            warnings.warn(
+                f"encoding store {self.folder}: cannot write ({exc.strerror or exc}); the "
+                "frames are encoded without being stored from here on",
+                stacklevel=2,
+            )
 
 
 def _as_dict(encoding: SparseEncoding) -> dict:
