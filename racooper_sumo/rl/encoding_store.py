@@ -22,6 +22,11 @@ load (a disk fault) is encoded again and replaced, and a store that cannot be wr
 disk) warns once and the run goes on encoding. About 2.2 MB a frame at the defaults (5.8 GB
 for the 2,615 training and validation frames of `data/rec64`); deleting the folder frees it
 and costs only the encoding again.
+
+Why not `joblib.Memory`: it keys a cached call on the decorated function's own source and
+its arguments, so an edit to the modules the encoding calls would not reach the key, and the
+detector would be hashed at every call rather than once a store; this is one digest and a
+`torch.save` a frame.
 """
 
 from __future__ import annotations
