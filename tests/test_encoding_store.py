@@ -153,7 +153,7 @@ def test_training_gives_the_same_weights_with_and_without_the_store(
             assert torch.equal(tensor, run.state_dict()[name]), name
 
 
-@pytest.mark.parametrize("option", [None, "off", "elsewhere", "unwritable"])
+@pytest.mark.parametrize("option", [None, "off", "elsewhere", "unwritable", "empty"])
 def test_train_keeps_encodings_in_the_recording_unless_told(
     tiny_recording, tmp_path, monkeypatch, capsys, option
 ):
@@ -177,6 +177,7 @@ def test_train_keeps_encodings_in_the_recording_unless_told(
         "off": ["--encodings", "off"],
         "elsewhere": ["--encodings", str(tmp_path / "cache")],
         "unwritable": ["--encodings", str(blocker / "cache")],
+        "empty": ["--encodings", ""],
     }[option]
     code = main(
         ["train", "--data", str(tiny_recording), "--episodes", "2", "--envs", "1",
@@ -184,6 +185,12 @@ def test_train_keeps_encodings_in_the_recording_unless_told(
          "--log-dir", str(tmp_path / "log"), *extra]
     )  # fmt: skip
     err = capsys.readouterr().err
+    if option == "empty":
+        assert code == 2 and not seen
+        assert err.strip().splitlines() == [
+            "racooper-sumo: error: --encodings '': empty; pass a folder, or --encodings off"
+        ], err
+        return
     if option == "unwritable":
         assert code == 2
         lines = [line for line in err.splitlines() if line.strip()]

@@ -139,21 +139,19 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _encodings_folder(args: argparse.Namespace) -> Path | None:
     """The folder of ``--encodings`` (default: the recording's ``encodings/``), made and
     checked writable now rather than at a frame's first visit; None for ``off``."""
+    from racooper_sumo.cli.output import OutputFolder
     from racooper_sumo.rl.encoding_store import STORE_DIR
 
     if args.encodings == "off":
         return None
+    if args.encodings is not None and not args.encodings.strip():
+        raise ValueError("--encodings '': empty; pass a folder, or --encodings off")
     folder = Path(args.encodings) if args.encodings is not None else args.data / STORE_DIR
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".write-check"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise ValueError(
-            f"--encodings {folder}: cannot write there ({exc.strerror or exc}); pass a "
-            "writable folder, or --encodings off to encode every frame in each run"
-        ) from None
+        with OutputFolder(folder, "--encodings", lock=False):
+            pass  # made and proved writable; kept for the run
+    except ValueError as exc:
+        raise ValueError(f"{exc}, or --encodings off to encode every frame in each run") from None
     return folder
 
 
