@@ -347,8 +347,10 @@ TRAINING_BENCHES = (
     ("set", 1, 1),
     ("set", 10, 1),
     ("set", 10, 2),
+    ("set", 50, 2),
 )
-"""The ``train:`` lines of ``bench --data``: (network, envs, env processes)."""
+"""The ``train:`` lines of ``bench --data``: (network, envs, env processes); 50 envs is the
+shipped preset's training batch (`train`'s default ``--envs``: its episodes an update)."""
 
 
 CITY_RSU_COUNTS = (1, 4, 9)

@@ -98,6 +98,18 @@ CASES = [
     (["record", "--frames", "1", "--rsu-junction", "X", "--out", "{out}"], "candidates: C, E"),
     (["train", "--data", "{tmp}", "--resume", "--log-dir", "{tmp}/nolog"], "--resume"),
     (["train", "--data", "{tmp}", "--episodes", "1"], "--episodes 1"),
+    # --envs defaults to the preset's episodes an update: 50, 10 for paper, or as overridden.
+    (["train", "--data", "{tmp}", "--episodes", "49"], "--envs 50 (the default: the preset"),
+    (["train", "--data", "{tmp}", "--preset", "paper", "--episodes", "9"], "--envs 10 (the def"),
+    (
+        ["train", "--data", "{tmp}", "--hppo", "update_every_episodes=7", "--episodes", "6"],
+        "with --envs 7 (the default: the preset updates every 7 episodes)",
+    ),
+    (
+        ["train", "--data", "{tmp}", "--algo", "flat_ppo", "--episodes", "9"],
+        "--envs 10 (the default)",
+    ),
+    (["train", "--data", "{tmp}", "--envs", "3", "--episodes", "2"], "--envs 3: the envs'"),
     (["train", "--data", "{tmp}", "--algo", "flat_ppo", "--resume"], "--resume"),
     (["train", "--episodes", "5", "--log-dir", "{out}"], "--data is required to train on a"),
     (["train", "--data", "{tmp}", "--rsu-junction", "all", "--log-dir", "{out}"], "drop --data"),

@@ -57,16 +57,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    args.envs = _envs(args, hppo)
     if args.env_workers is not None and args.env_workers > args.envs:
         raise ValueError(
             f"--env-workers {args.env_workers} with --envs {args.envs}: each worker steps at "
             f"least one env; pass --env-workers <= {args.envs}"
         )
     if args.data is not None and args.episodes < args.envs:
+        default = ""
+        if args.envs_defaulted:
+            default = " (the default" + (
+                f": the preset updates every {args.envs} episodes)" if args.algo == "hppo" else ")"
+            )
         raise ValueError(
-            f"--episodes {args.episodes} with --envs {args.envs}: the envs' episodes end "
-            f"together, so at least {args.envs} are trained; pass --episodes >= {args.envs} "
-            "or fewer --envs"
+            f"--episodes {args.episodes} with --envs {args.envs}{default}: the envs' episodes "
+            f"end together, so at least {args.envs} are trained; pass --episodes >= "
+            f"{args.envs} or fewer --envs"
         )
     if args.algo == "flat_ppo" and args.resume:
         raise ValueError("--resume: flat PPO training cannot resume; drop --resume")
@@ -134,6 +140,21 @@ def _cmd_train(args: argparse.Namespace) -> int:
     )
     print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
+
+
+FLAT_PPO_ENVS = 10
+"""``--envs`` of flat PPO when not given."""
+
+
+def _envs(args: argparse.Namespace, hppo) -> int:
+    """``--envs``, or its default: for HPPO the preset's episodes an update
+    (``update_every_episodes``: 50 for the shipped preset, 10 for ``paper``), so each rollout
+    is that many whole episodes played side by side, none cut at the rollout's end; for flat
+    PPO :data:`FLAT_PPO_ENVS`. ``args.envs_defaulted`` is True where it was the default."""
+    args.envs_defaulted = args.envs is None
+    if args.envs is not None:
+        return args.envs
+    return FLAT_PPO_ENVS if args.algo == "flat_ppo" else hppo.update_every_episodes
 
 
 def _encodings_folder(args: argparse.Namespace) -> Path | None:
@@ -239,7 +260,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--episodes", type=positive_int, default=20000, help="training episodes (20000)"
     )
     train.add_argument(
-        "--envs", type=positive_int, default=10, help="batched envs (10; a city: one per RSU)"
+        "--envs",
+        type=positive_int,
+        help="batched envs of a recording (HPPO: the preset's episodes an update, 50, or 10 "
+        "for --preset paper, so a rollout is that many whole episodes side by side; flat PPO: "
+        f"{FLAT_PPO_ENVS}); a city steps one per RSU",
     )
     train.add_argument(
         "--env-workers",
