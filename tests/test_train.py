@@ -225,6 +225,38 @@ def test_train_reward_option_sets_the_reward_trained_on(
     assert seen == {"reward": "det_drop"}
 
 
+def test_train_envs_default_to_the_preset_or_the_resumed_runs_episodes_an_update(
+    tiny_recording, tmp_path, monkeypatch, capsys
+):
+    """`train` without --envs plays as many envs as its preset has episodes an update (50 for
+    the shipped preset, 10 for paper); resuming, as many as the continued run's settings."""
+    import racooper_sumo.rl.train as train_module
+    from racooper_sumo.cli import main
+    from racooper_sumo.rl.agent import HPPOAgent
+
+    seen = []
+
+    class Trained:
+        episodes_done = 0
+
+    def fake_train(*args, num_envs, **kwargs):
+        seen.append(num_envs)
+        return Trained()
+
+    monkeypatch.setattr(train_module, "train_racooper", fake_train)
+    log = tmp_path / "log"
+    common = ["--data", str(tiny_recording), "--val-frames", "2", "--test-frames", "3",
+              "--out", str(tmp_path / "p.pt"), "--log-dir", str(log)]  # fmt: skip
+    assert main(["train", *common, "--episodes", "60"]) == 0, capsys.readouterr().err
+    assert main(["train", *common, "--episodes", "60", "--preset", "paper"]) == 0
+    assert main(["train", *common, "--episodes", "60", "--envs", "4"]) == 0
+    HPPOAgent(
+        21, 4, 2, 3, HPPOConfig(hidden_sizes=(8,), update_every_episodes=3)
+    ).save_training_state(log / "training_state.pt")
+    assert main(["train", *common, "--episodes", "60", "--resume"]) == 0
+    assert seen == [50, 10, 4, 3]
+
+
 def test_training_in_blocks_walks_every_training_frame(
     quick_config, tiny_recording, untrained_detector_path, tmp_path, monkeypatch
 ):

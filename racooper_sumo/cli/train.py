@@ -57,7 +57,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
-    args.envs = _envs(args, hppo)
+    args.envs = _envs(args, hppo, log_dir)
     if args.env_workers is not None and args.env_workers > args.envs:
         raise ValueError(
             f"--env-workers {args.env_workers} with --envs {args.envs}: each worker steps at "
@@ -146,15 +146,24 @@ FLAT_PPO_ENVS = 10
 """``--envs`` of flat PPO when not given."""
 
 
-def _envs(args: argparse.Namespace, hppo) -> int:
+def _envs(args: argparse.Namespace, hppo, log_dir: Path) -> int:
     """``--envs``, or its default: for HPPO the preset's episodes an update
     (``update_every_episodes``: 50 for the shipped preset, 10 for ``paper``), so each rollout
-    is that many whole episodes played side by side, none cut at the rollout's end; for flat
-    PPO :data:`FLAT_PPO_ENVS`. ``args.envs_defaulted`` is True where it was the default."""
+    is that many whole episodes played side by side, none cut at the rollout's end; with
+    ``--resume``, those of the run continued (its saved settings train on, not the command
+    line's); for flat PPO :data:`FLAT_PPO_ENVS`. ``args.envs_defaulted`` is True where it was
+    the default."""
     args.envs_defaulted = args.envs is None
     if args.envs is not None:
         return args.envs
-    return FLAT_PPO_ENVS if args.algo == "flat_ppo" else hppo.update_every_episodes
+    if args.algo == "flat_ppo":
+        return FLAT_PPO_ENVS
+    state = log_dir / "training_state.pt"
+    if args.resume and state.is_file():
+        from racooper_sumo.rl.agent import saved_config
+
+        return saved_config(state).update_every_episodes
+    return hppo.update_every_episodes
 
 
 def _encodings_folder(args: argparse.Namespace) -> Path | None:

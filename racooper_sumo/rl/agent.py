@@ -386,3 +386,8 @@ def _read_checkpoint(path: str | Path) -> dict[str, Any]:
             f"version {CHECKPOINT_VERSION}"
         )
     return payload
+
+
+def saved_config(path: str | Path) -> HPPOConfig:
+    """The HPPOConfig a checkpoint (weights or training state) was trained with."""
+    return HPPOConfig(**_read_checkpoint(path)["config"])
