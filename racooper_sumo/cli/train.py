@@ -57,6 +57,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
+    envs_defaulted = args.envs is None
     args.envs = _envs(args, hppo, log_dir)
     if args.env_workers is not None and args.env_workers > args.envs:
         raise ValueError(
@@ -65,10 +66,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         )
     if args.data is not None and args.episodes < args.envs:
         default = ""
-        if args.envs_defaulted:
-            default = " (the default" + (
-                f": the preset updates every {args.envs} episodes)" if args.algo == "hppo" else ")"
-            )
+        if envs_defaulted and args.algo == "hppo":
+            default = f" (the default: the preset updates every {args.envs} episodes)"
+        elif envs_defaulted:
+            default = " (the default)"
         raise ValueError(
             f"--episodes {args.episodes} with --envs {args.envs}{default}: the envs' episodes "
             f"end together, so at least {args.envs} are trained; pass --episodes >= "
@@ -151,9 +152,7 @@ def _envs(args: argparse.Namespace, hppo, log_dir: Path) -> int:
     (``update_every_episodes``: 50 for the shipped preset, 10 for ``paper``), so each rollout
     is that many whole episodes played side by side, none cut at the rollout's end; with
     ``--resume``, those of the run continued (its saved settings train on, not the command
-    line's); for flat PPO :data:`FLAT_PPO_ENVS`. ``args.envs_defaulted`` is True where it was
-    the default."""
-    args.envs_defaulted = args.envs is None
+    line's); for flat PPO :data:`FLAT_PPO_ENVS`."""
     if args.envs is not None:
         return args.envs
     if args.algo == "flat_ppo":
