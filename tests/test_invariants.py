@@ -17,7 +17,7 @@ from racooper_sumo.perception.model import ANCHOR_YAWS_RAD, REG_DIM, BevDetector
 from racooper_sumo.perception.postprocess import detect
 from racooper_sumo.phy.units import dbm_to_w
 from racooper_sumo.rl.allocators import AllocationContext
-from racooper_sumo.rl.env import RACooperEnv
+from racooper_sumo.rl.env import BatchedRACooperEnv, RACooperEnv
 from racooper_sumo.rl.policies import context_observation
 
 
@@ -56,6 +56,24 @@ def test_observation_layout_by_hand_from_its_context():
         10 / 40,  # t / T
     ]  # fmt: skip
     np.testing.assert_allclose(context_observation(context), expected, rtol=1e-6, atol=1e-6)
+
+
+def test_batched_env_observations_are_each_envs_context_observation(
+    quick_config, tiny_recording, untrained_detector_path
+):
+    """The env builds all its envs' observations at once: each row, number for number, is
+    the observation of that env's own context (its step, CSI, value and links), at every
+    step, across an autoreset."""
+    env = BatchedRACooperEnv(
+        3, quick_config, source=tiny_recording, detector_path=untrained_detector_path
+    )
+    obs, _ = env.reset(seed=4)
+    rng = np.random.default_rng(2)
+    for step in range(quick_config.timing.steps_per_period + 3):
+        by_context = np.stack([context_observation(c) for c in env.periods.contexts()])
+        np.testing.assert_array_equal(obs, by_context, err_msg=f"step {step}")
+        obs, *_ = env.step(rng.integers(0, [2] * 4 + [3] * 4, size=(3, 8)))
+    env.close()
 
 
 def _rates_by_hand(gain_lin, rbs, powers_w, noise_w, rb_hz):

@@ -62,18 +62,24 @@ def test_request_and_gain_match_formulas():
     )
 
 
-@pytest.mark.parametrize("ties", [False, True])
-def test_step_sends_top_gain_unsent_cells(ties):
+@pytest.mark.parametrize("case", ["distinct", "ties", "sparse"])
+def test_step_sends_top_gain_unsent_cells(case):
     """Against a stable descending sort of each map; with ``ties``, gains on 4 levels (most
-    equal to another), a third of them 0, and budgets from 0 up."""
-    gen = _generator(2 + ties)
+    equal to another), a third of them 0, and budgets from 0 up; ``sparse`` as a training
+    step: a few positive gains a map, some equal, budgets of 0-3 cells, most maps taking none."""
+    gen = _generator({"distinct": 2, "ties": 3, "sparse": 15}[case])
     gain = torch.rand(E, M, H, W, generator=gen)
-    if ties:
+    if case == "ties":
         gain = torch.floor(gain * 6).clamp(max=4) / 4  # 0, 0.25, ..., 1
+    if case == "sparse":
+        gain = torch.where(gain > 0.8, torch.floor(gain * 40) / 40, 0.0)
     sent = torch.rand(E, M, H, W, generator=gen) < 0.3
     budget = torch.randint(0, CELLS, (E, M), generator=gen).double() + 0.7
-    if ties:
+    if case == "ties":
         budget[0, 0] = 0.0
+    if case == "sparse":
+        budget = torch.randint(0, 4, (E, M), generator=gen).double() * (budget > CELLS / 2)
+        assert (budget == 0).any() and (budget > 1).any()
 
     mask = top_budget_masks(gain, budget, sent).numpy()
 

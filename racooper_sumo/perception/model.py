@@ -215,6 +215,27 @@ def _dilate(reach: Tensor) -> Tensor:
     return rows[:, :, :-2] | rows[:, :, 1:-1] | rows[:, :, 2:]
 
 
+def _within(
+    local: Tensor, row: Tensor, col: Tensor, radius: int, size: tuple[int, int]
+) -> tuple[Tensor, Tensor, Tensor]:
+    """(map, x, y) of every cell of an [B, X, Y] grid within ``radius`` cells (Chebyshev) of
+    the cells (``local``, ``row``, ``col``), each once, in row-major order: ``radius``
+    `_dilate`s of those cells, then ``nonzero``, found from the cells' neighbours alone (a
+    step's few dozen cells, not a pass over every changed map)."""
+    size_x, size_y = size
+    step = torch.arange(-radius, radius + 1)
+    x = (row[:, None, None] + step[None, :, None]).expand(-1, len(step), len(step))
+    y = (col[:, None, None] + step[None, None, :]).expand(-1, len(step), len(step))
+    inside = (x >= 0) & (x < size_x) & (y >= 0) & (y < size_y)
+    maps = local[:, None, None].expand_as(x)
+    flat = torch.unique((maps[inside] * size_x + x[inside]) * size_y + y[inside])
+    return (
+        torch.div(flat, size_x * size_y, rounding_mode="floor"),
+        torch.div(flat, size_y, rounding_mode="floor") % size_x,
+        flat % size_y,
+    )
+
+
 class IncrementalHeads:
     """The heads of a frozen (eval-mode) detector kept up to date cell by cell, for E maps.
 
@@ -316,11 +337,9 @@ class IncrementalHeads:
         col = cells % size_y
         self.inputs[0][maps, row + 1, col + 1] = values
         changed = torch.unique(maps)
-        reach = torch.zeros(len(changed), *self.size, dtype=torch.bool)
-        reach[torch.searchsorted(changed, maps), row, col] = True
+        received = torch.searchsorted(changed, maps)
         for index, (weight, bias) in enumerate(self.layers):
-            reach = _dilate(reach)
-            local, i, j = reach.nonzero(as_tuple=True)
+            local, i, j = _within(received, row, col, index + 1, self.size)
             env = changed[local]
             source = self.inputs[index]
             corner = (env * (size_x + 2) + i) * (size_y + 2) + j

@@ -87,6 +87,13 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
     Returns:
         This step's mask, bool [E, M, H, W], disjoint from ``sent``.
     """
+    return _top_budget(gain, budget_cells, sent)[0]
+
+
+def _top_budget(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """`top_budget_masks` (its checks, its mask [E, M, H, W]), with the cells each map takes
+    (int64 [E, M]) and the mask's cells as flat indices ``e M H W + m H W + h W + w``,
+    ascending (int64 [N]), which its callers would otherwise count and search the mask for."""
     num_envs, num_cavs, height, width = gain.shape
     _check_shape("sent", sent, tuple(gain.shape), "top_budget_masks")
     budget_cells = torch.as_tensor(budget_cells, device=gain.device)
@@ -101,29 +108,34 @@ def top_budget_masks(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> Tensor
     elif (budget_cells < 0).any():
         raise ValueError(f"top_budget_masks: budget_cells must be >= 0, got {budget_cells}")
 
-    flat_gain = gain.reshape(num_envs, num_cavs, height * width)
-    flat_sent = sent.reshape(num_envs, num_cavs, height * width)
-    sendable = ~flat_sent & (flat_gain > 0)
+    maps, cells = num_envs * num_cavs, height * width
+    flat_gain = gain.reshape(maps, cells)
+    sendable = ~sent.reshape(maps, cells) & (flat_gain > 0)
     # Clamp before the integer cast so that an infinite budget is safe.
     count = torch.minimum(
-        budget_cells.to(torch.float64), sendable.sum(dim=-1).to(torch.float64)
+        budget_cells.to(torch.float64).flatten(), sendable.sum(dim=-1).to(torch.float64)
     ).long()
+    mask = torch.zeros(maps * cells, dtype=torch.bool, device=gain.device)
+    count_map = count.reshape(num_envs, num_cavs)
+    taking = count.nonzero().flatten()
+    if len(taking) == 0:
+        empty = torch.zeros(0, dtype=torch.long, device=gain.device)
+        return mask.reshape(num_envs, num_cavs, height, width), count_map, empty
 
-    # The count-th largest sendable gain of each map (a top-k of the largest count, not a sort
-    # of every cell): gains above it go, and of the gains equal to it the lowest cell indices
-    # fill what is left, which is what a stable descending sort would take. A map of count 0
-    # takes nothing: no gain is above its largest, and its first tied cell already exceeds 0.
-    largest = int(count.max()) if count.numel() else 0
-    if largest == 0:
-        return torch.zeros_like(sent)
-    key = flat_gain.masked_fill(~sendable, float("-inf"))
-    top = torch.topk(key, largest, dim=-1).values
-    cut = top.gather(-1, (count - 1).clamp(min=0).unsqueeze(-1))
-    above = key > cut
-    tied = key == cut
-    left = count.unsqueeze(-1) - above.sum(dim=-1, keepdim=True)
-    mask = (above | (tied & (tied.cumsum(dim=-1) <= left))) & sendable
-    return mask.reshape(num_envs, num_cavs, height, width)
+    # Only the sendable cells of the maps that take any are ranked (a step's budget is a few
+    # cells of a map's few dozen sendable ones, not a pass over all H W cells of every map):
+    # by gain, descending, then by map, both sorts stable, so each map's cells come in the
+    # order of a stable descending sort of its gains (ties to the lower cell index, the order
+    # `nonzero` lists them in); a map takes the first ``count`` of its cells.
+    which, cell = sendable[taking].nonzero(as_tuple=True)
+    row = taking[which]
+    by_gain = torch.sort(flat_gain[row, cell], descending=True, stable=True).indices
+    order = by_gain[torch.sort(row[by_gain], stable=True).indices]
+    row, cell = row[order], cell[order]
+    rank = torch.arange(len(row), device=gain.device) - torch.searchsorted(row, row)
+    taken = torch.sort((row * cells + cell)[rank < count[row]]).values
+    mask[taken] = True
+    return mask.reshape(num_envs, num_cavs, height, width), count_map, taken
 
 
 def sparse_confidence(confidence: Tensor, threshold: float) -> Tensor:
@@ -203,15 +215,21 @@ def scatter_max_cells(fused_cells: Tensor, cav_features: Tensor, new_cells: Tens
     Args:
         fused_cells: fused features channel-last, [E, H, W, C], updated in place.
         cav_features: F_m channel-last, [E, M, H, W, C] (a cell's values side by side).
-        new_cells: cells received at this step, bool [E, M, H, W].
+        new_cells: cells received at this step, bool [E, M, H, W], or the same as flat
+            indices ``e M H W + m H W + h W + w``, ascending (`StepOutput.mask_cells`).
 
     Returns:
         Flat indices ``e H W + h W + w`` of the cells that received something, unique, int64.
     """
     num_envs, height, width, channels = fused_cells.shape
-    env, cav, row, col = new_cells.nonzero(as_tuple=True)
-    values = cav_features[env, cav, row, col]  # [N, C]
-    flat = (env * height + row) * width + col
+    if new_cells.dtype == torch.bool:
+        new_cells = new_cells.flatten().nonzero().flatten()
+    num_cavs = cav_features.shape[1]
+    env = torch.div(new_cells, num_cavs * height * width, rounding_mode="floor")
+    cav = torch.div(new_cells, height * width, rounding_mode="floor") % num_cavs
+    cell = new_cells % (height * width)
+    values = cav_features[env, cav, torch.div(cell, width, rounding_mode="floor"), cell % width]
+    flat = env * (height * width) + cell
     index = flat[:, None].expand(-1, channels)
     fused_cells.view(-1, channels).scatter_reduce_(0, index, values, "amax", include_self=True)
     return torch.unique(flat)
@@ -263,10 +281,14 @@ class StepOutput(NamedTuple):
     remaining_value: Tensor  # v_m^t, before this step's mask, [E, M]
     cells_sent: Tensor  # cells sent at this step, int64 [E, M]
     next_state: SelectionState  # state for step t + 1
+    mask_cells: Tensor  # M_m^t's cells, flat indices e M H W + m H W + h W + w, ascending [N]
 
 
 def selection_step(
-    state: SelectionState, budget_cells: Tensor, rsu_confidence: Tensor
+    state: SelectionState,
+    budget_cells: Tensor,
+    rsu_confidence: Tensor,
+    gain: Tensor | None = None,
 ) -> StepOutput:
     """Advance selection by one decision step; the state itself is not modified.
 
@@ -278,6 +300,8 @@ def selection_step(
         state: selection state before step t.
         budget_cells: B_m^t [cells], [E, M] (Eq. 14, not floored).
         rsu_confidence: C_0^t (Eq. 3), [E, H, W].
+        gain: G_m^t of ``state`` and ``rsu_confidence`` (Eq. 5) where the caller has it (a
+            period computes it for the value it observes), so it is not computed twice.
     """
     num_envs, num_cavs, height, width = state.cav_confidence.shape
     _check_shape("rsu_confidence", rsu_confidence, (num_envs, height, width), "selection_step")
@@ -285,10 +309,11 @@ def selection_step(
     _check_shape("budget_cells", budget_cells, (num_envs, num_cavs), "selection_step")
 
     request = request_map(rsu_confidence)
-    gain = gain_map(state.cav_confidence_masked, request)
+    if gain is None:
+        gain = gain_map(state.cav_confidence_masked, request)
     value = remaining_value(gain)
     budget_cells = torch.where(state.cav_mask, budget_cells, torch.zeros_like(budget_cells))
-    mask = top_budget_masks(gain, budget_cells, state.sent)
+    mask, cells_sent, mask_cells = _top_budget(gain, budget_cells, state.sent)
     next_state = SelectionState(
         cav_confidence=state.cav_confidence, sent=state.sent | mask, cav_mask=state.cav_mask
     )
@@ -299,8 +324,9 @@ def selection_step(
         gain=gain,
         request=request,
         remaining_value=value,
-        cells_sent=mask.sum(dim=(-2, -1)),
+        cells_sent=cells_sent,
         next_state=next_state,
+        mask_cells=mask_cells,
     )
 
 

@@ -126,7 +126,7 @@ def _from_dict(stored: dict) -> SparseEncoding:
         ),
         cav_mask=stored["cav_mask"],
         cav_values=stored["cav_values"],
-        rsu_values=stored["rsu_values"],
+        rsu_values=stored["rsu_values"].contiguous(),  # row-major, as `start_sparse` writes it
     )
 
 

@@ -41,11 +41,7 @@ from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.phy.period_channel import draw_period_channel
 from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.encoding_store import EncodingStore
-from racooper_sumo.rl.period import (
-    CollaborativePeriods,
-    SparseEncoding,
-    observation,
-)
+from racooper_sumo.rl.period import CollaborativePeriods, SparseEncoding
 from racooper_sumo.scenario import BUNDLED_NET
 
 VALUE_SCALE = 50.0
@@ -584,7 +580,7 @@ class BatchedRACooperEnv:
         self.episode_length[list(env_ids)] = 0
 
     def observations(self) -> np.ndarray:
-        obs = np.stack([observation(c, VALUE_SCALE) for c in self.periods.contexts()])
+        obs = self.periods.observations(VALUE_SCALE)
         return np.clip(obs, -OBS_BOUND, OBS_BOUND)
 
     def reset(self, seed: int | None = None, options: dict | None = None):

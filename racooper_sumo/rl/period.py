@@ -144,7 +144,7 @@ class SparseEncoding(NamedTuple):
             heads=heads.start_of(maps.rsu_reduced, (confidence > 0).any(dim=0)),
             cav_mask=encoded.cav_mask.clone(),
             cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
-            rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().clone(),
+            rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().contiguous(),
         )
 
     def cells(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -158,10 +158,11 @@ def _fuse_received(
     cav_features: torch.Tensor,
     new_cells: torch.Tensor,
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Max-fuse the cells received (``new_cells`` [B, M, H, W]) from ``cav_features`` [B, M,
-    H, W, C'] into ``fused_cells`` [B, H, W, C'], in place. Returns the cells that received
-    something (flat indices, `scatter_max_cells`) and their reduced values [N, head_channels]
-    (the heads' 1x1 reduction)."""
+    """Max-fuse the cells received (``new_cells``: bool [B, M, H, W] or their flat indices,
+    as `scatter_max_cells` takes them) from ``cav_features`` [B, M, H, W, C'] into
+    ``fused_cells`` [B, H, W, C'], in place. Returns the cells that received something (flat
+    indices, `scatter_max_cells`) and their reduced values [N, head_channels] (the heads' 1x1
+    reduction)."""
     changed = scatter_max_cells(fused_cells, cav_features, new_cells)
     values = detector.reduce_cells(fused_cells.view(-1, fused_cells.shape[-1])[changed])
     return changed, values
@@ -230,6 +231,7 @@ class CollaborativePeriods:
         self.initial_gain = torch.zeros(e, m, *cells)
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
+        self._gain: torch.Tensor | None = None  # G_m^t [E, M, H, W], computed with _value
 
     # -- loading periods ---------------------------------------------------------------
     @torch.no_grad()
@@ -367,16 +369,21 @@ class CollaborativePeriods:
         """v_m^t (Eq. 19) of every environment at its current step. Shape [E, M]."""
         if self._value is None:
             gain = gain_map(self.selection.cav_confidence_masked, request_map(self.rsu_confidence))
+            self._gain = gain
             self._value = gain.sum(dim=(-2, -1)).numpy().astype(np.float64)
         return self._value
+
+    def _channel(self, env: int) -> PeriodChannel:
+        channel = self.channels[env]
+        if channel is None:
+            raise RuntimeError(f"env {env} has no period loaded; call start() first")
+        return channel
 
     def contexts(self) -> list[AllocationContext]:
         value = self.remaining_value()
         contexts = []
         for env in range(self.num_envs):
-            channel = self.channels[env]
-            if channel is None:
-                raise RuntimeError(f"env {env} has no period loaded; call start() first")
+            channel = self._channel(env)
             step = int(self.step_index[env])
             contexts.append(
                 AllocationContext(
@@ -394,6 +401,21 @@ class CollaborativePeriods:
                 )
             )
         return contexts
+
+    def observations(self, value_scale: float) -> np.ndarray:
+        """Every env's `observation` of its current step, [E, 3M + MK + 1] (float32): what
+        `contexts` would give one by one."""
+        steps = np.minimum(self.step_index, self.steps - 1)
+        channels = [self._channel(env) for env in range(self.num_envs)]
+        return observations(
+            np.stack([ch.csi_gain_lin[step] for ch, step in zip(channels, steps, strict=True)]),
+            np.stack([channel.large_scale_gain_db for channel in channels]),
+            self.remaining_value(),
+            np.stack([channel.link_mask for channel in channels]),
+            self.step_index,
+            self.steps,
+            value_scale,
+        )
 
     @torch.no_grad()
     def det_loss_after(self, env: int, rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
@@ -503,8 +525,9 @@ class CollaborativePeriods:
 
     def _fuse_and_detect_incremental(self, new_cells: torch.Tensor) -> np.ndarray:
         """One step's fusion, heads, RSU confidence and L_det, recomputing only what the
-        received cells ``new_cells`` [E, M, H, W] reach (`IncrementalHeads`). A map that
-        received nothing keeps its heads, confidence and loss. Returns L_det after it [E]."""
+        received cells ``new_cells`` (`StepOutput.mask_cells`) reach (`IncrementalHeads`). A
+        map that received nothing keeps its heads, confidence and loss. Returns L_det after it
+        [E]."""
         changed, values = _fuse_received(
             self.detector, self.fused_cells, self.cav_features, new_cells
         )
@@ -642,10 +665,10 @@ class CollaborativePeriods:
             capacity = capacity + self.carry
             self.carry = capacity - np.floor(capacity)
         budget = torch.from_numpy(np.floor(capacity))
-        out = selection_step(self.selection, budget, self.rsu_confidence)
+        out = selection_step(self.selection, budget, self.rsu_confidence, gain=self._gain)
         self.selection = out.next_state
         if self.incremental is not None:
-            loss = self._fuse_and_detect_incremental(out.mask)
+            loss = self._fuse_and_detect_incremental(out.mask_cells)
         else:
             head = self._fuse_and_detect(
                 self.rsu_features, self.cav_features, self.cav_mask, out.sent
@@ -702,23 +725,45 @@ def observation(context: AllocationContext, value_scale: float) -> np.ndarray:
     """s_eta (Eq. 20) normalised, float32 [3M + MK + 1]; layout:
     [alpha_m (M), 10 log10 |h_m^k|^2 / 10 (M*K, link-major), v_m / value_scale (M),
     link mask (M), step / T (1)]."""
-    mask = context.link_mask
-    alpha = np.where(
-        mask, (context.large_scale_gain_db - ALPHA_CENTRE_DB) / ALPHA_SCALE_DB, PADDED_ALPHA
-    )
-    alpha_lin = 10 ** (np.where(mask, context.large_scale_gain_db, 0.0) / 10)
+    return observations(
+        context.gain_lin[None],
+        context.large_scale_gain_db[None],
+        context.remaining_value[None],
+        context.link_mask[None],
+        np.array([context.step_index]),
+        context.num_steps,
+        value_scale,
+    )[0]
+
+
+def observations(
+    gain_lin: np.ndarray,
+    large_scale_gain_db: np.ndarray,
+    remaining_value: np.ndarray,
+    link_mask: np.ndarray,
+    step_index: np.ndarray,
+    num_steps: int,
+    value_scale: float,
+) -> np.ndarray:
+    """`observation` of E envs at once, float32 [E, 3M + MK + 1], from their CSI gains [E, M,
+    K], alpha_m [E, M] (dB), v_m [E, M], link masks [E, M] and steps [E] (every value as one
+    env's alone: the same operations, element by element)."""
+    mask = link_mask
+    alpha = np.where(mask, (large_scale_gain_db - ALPHA_CENTRE_DB) / ALPHA_SCALE_DB, PADDED_ALPHA)
+    alpha_lin = 10 ** (np.where(mask, large_scale_gain_db, 0.0) / 10)
     fading = np.where(
-        mask[:, None],
-        10 * np.log10(np.maximum(context.gain_lin / alpha_lin[:, None], 1e-12)) / FADING_SCALE_DB,
+        mask[..., None],
+        10 * np.log10(np.maximum(gain_lin / alpha_lin[..., None], 1e-12)) / FADING_SCALE_DB,
         0.0,
     )
-    value = np.where(mask, context.remaining_value / value_scale, 0.0)
+    value = np.where(mask, remaining_value / value_scale, 0.0)
     return np.concatenate(
         [
             alpha,
-            fading.ravel(),
+            fading.reshape(len(fading), -1),
             value,
             mask.astype(np.float64),
-            [context.step_index / context.num_steps],
-        ]
+            (step_index / num_steps)[:, None],
+        ],
+        axis=1,
     ).astype(np.float32)
