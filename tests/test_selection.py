@@ -94,6 +94,24 @@ def test_step_sends_top_gain_unsent_cells(case):
             np.testing.assert_array_equal(mask[e, m].ravel(), expected, err_msg=f"e={e} m={m}")
 
 
+def test_state_after_a_step_masks_exactly_what_its_sent_cells_give():
+    """The next state's C_m^{t+1} is derived from this state's by zeroing the step's cells:
+    it equals Eq. 7 computed afresh from its ``sent``, padded links included."""
+    gen = _generator(16)
+    cav_confidence = torch.rand(E, M, H, W, generator=gen)
+    live = torch.rand(E, M, generator=gen) < 0.7
+    state = SelectionState.initial(cav_confidence, live)
+    rsu_confidence = torch.rand(E, H, W, generator=gen)
+    for _ in range(3):
+        budget = torch.randint(0, 9, (E, M), generator=gen).double()
+        out = selection_step(state, budget, rsu_confidence)
+        fresh = SelectionState(cav_confidence, out.sent, live)
+        assert torch.equal(out.next_state.cav_confidence_masked, fresh.cav_confidence_masked)
+        assert out.mask_cells.tolist() == out.mask.flatten().nonzero().flatten().tolist()
+        assert torch.equal(out.cells_sent, out.mask.sum(dim=(-2, -1)))
+        state = out.next_state
+
+
 def test_fractional_budget_is_floored():
     gain = torch.rand(E, M, H, W, generator=_generator(3))
     budget = torch.full((E, M), 3.7)

@@ -269,6 +269,18 @@ class SelectionState:
         live = self.cav_mask[:, :, None, None]
         return masked_confidence(self.cav_confidence, self.sent | ~live)
 
+    def after(self, mask: Tensor, mask_cells: Tensor) -> SelectionState:
+        """The state once ``mask`` (bool [E, M, H, W], its cells ``mask_cells`` as flat
+        indices) is sent. Its masked confidence (Eq. 7) is this state's with those cells
+        zeroed, the same numbers as computing it again over every cell."""
+        state = SelectionState(
+            cav_confidence=self.cav_confidence, sent=self.sent | mask, cav_mask=self.cav_mask
+        )
+        masked = self.cav_confidence_masked.clone()
+        masked.view(-1)[mask_cells] = 0.0
+        state.__dict__["cav_confidence_masked"] = masked  # where cached_property keeps it
+        return state
+
 
 class StepOutput(NamedTuple):
     """One decision step of selection (Eq. 4-7, 19); shapes for E environments, M links."""
@@ -289,6 +301,7 @@ def selection_step(
     budget_cells: Tensor,
     rsu_confidence: Tensor,
     gain: Tensor | None = None,
+    value: Tensor | None = None,
 ) -> StepOutput:
     """Advance selection by one decision step; the state itself is not modified.
 
@@ -300,8 +313,9 @@ def selection_step(
         state: selection state before step t.
         budget_cells: B_m^t [cells], [E, M] (Eq. 14, not floored).
         rsu_confidence: C_0^t (Eq. 3), [E, H, W].
-        gain: G_m^t of ``state`` and ``rsu_confidence`` (Eq. 5) where the caller has it (a
-            period computes it for the value it observes), so it is not computed twice.
+        gain, value: G_m^t of ``state`` and ``rsu_confidence`` (Eq. 5) and its v_m^t (Eq.
+            19) where the caller has them (a period computes both for the value it
+            observes), so they are not computed twice.
     """
     num_envs, num_cavs, height, width = state.cav_confidence.shape
     _check_shape("rsu_confidence", rsu_confidence, (num_envs, height, width), "selection_step")
@@ -311,12 +325,11 @@ def selection_step(
     request = request_map(rsu_confidence)
     if gain is None:
         gain = gain_map(state.cav_confidence_masked, request)
-    value = remaining_value(gain)
+    if value is None:
+        value = remaining_value(gain)
     budget_cells = torch.where(state.cav_mask, budget_cells, torch.zeros_like(budget_cells))
     mask, cells_sent, mask_cells = _top_budget(gain, budget_cells, state.sent)
-    next_state = SelectionState(
-        cav_confidence=state.cav_confidence, sent=state.sent | mask, cav_mask=state.cav_mask
-    )
+    next_state = state.after(mask, mask_cells)
     return StepOutput(
         mask=mask,
         sent=next_state.sent,

@@ -231,7 +231,8 @@ class CollaborativePeriods:
         self.initial_gain = torch.zeros(e, m, *cells)
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
-        self._gain: torch.Tensor | None = None  # G_m^t [E, M, H, W], computed with _value
+        self._gain: tuple[torch.Tensor, torch.Tensor] | None = None
+        """G_m^t [E, M, H, W] and v_m^t [E, M] as tensors, computed with ``_value``."""
 
     # -- loading periods ---------------------------------------------------------------
     @torch.no_grad()
@@ -369,8 +370,8 @@ class CollaborativePeriods:
         """v_m^t (Eq. 19) of every environment at its current step. Shape [E, M]."""
         if self._value is None:
             gain = gain_map(self.selection.cav_confidence_masked, request_map(self.rsu_confidence))
-            self._gain = gain
-            self._value = gain.sum(dim=(-2, -1)).numpy().astype(np.float64)
+            self._gain = gain, gain.sum(dim=(-2, -1))
+            self._value = self._gain[1].numpy().astype(np.float64)
         return self._value
 
     def _channel(self, env: int) -> PeriodChannel:
@@ -665,7 +666,8 @@ class CollaborativePeriods:
             capacity = capacity + self.carry
             self.carry = capacity - np.floor(capacity)
         budget = torch.from_numpy(np.floor(capacity))
-        out = selection_step(self.selection, budget, self.rsu_confidence, gain=self._gain)
+        gain, value = self._gain
+        out = selection_step(self.selection, budget, self.rsu_confidence, gain=gain, value=value)
         self.selection = out.next_state
         if self.incremental is not None:
             loss = self._fuse_and_detect_incremental(out.mask_cells)
