@@ -110,14 +110,17 @@ def _top_budget(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> tuple[Tenso
 
     maps, cells = num_envs * num_cavs, height * width
     flat_gain = gain.reshape(maps, cells)
-    sendable = ~sent.reshape(maps, cells) & (flat_gain > 0)
-    # Clamp before the integer cast so that an infinite budget is safe.
-    count = torch.minimum(
-        budget_cells.to(torch.float64).flatten(), sendable.sum(dim=-1).to(torch.float64)
-    ).long()
+    budget_cells = budget_cells.to(torch.float64).flatten()
     mask = torch.zeros(maps * cells, dtype=torch.bool, device=gain.device)
-    count_map = count.reshape(num_envs, num_cavs)
-    taking = count.nonzero().flatten()
+    count = torch.zeros(maps, dtype=torch.long, device=gain.device)
+    count_map = count.view(num_envs, num_cavs)
+    asking = (budget_cells > 0).nonzero().flatten()  # a step's budget is 0 on most maps
+    sendable = ~sent.reshape(maps, cells)[asking] & (flat_gain[asking] > 0)
+    # Clamp before the integer cast so that an infinite budget is safe.
+    count[asking] = torch.minimum(
+        budget_cells[asking], sendable.sum(dim=-1).to(torch.float64)
+    ).long()
+    taking = count[asking].nonzero().flatten()
     if len(taking) == 0:
         empty = torch.zeros(0, dtype=torch.long, device=gain.device)
         return mask.reshape(num_envs, num_cavs, height, width), count_map, empty
@@ -128,7 +131,7 @@ def _top_budget(gain: Tensor, budget_cells: Tensor, sent: Tensor) -> tuple[Tenso
     # order of a stable descending sort of its gains (ties to the lower cell index, the order
     # `nonzero` lists them in); a map takes the first ``count`` of its cells.
     which, cell = sendable[taking].nonzero(as_tuple=True)
-    row = taking[which]
+    row = asking[taking][which]
     by_gain = torch.sort(flat_gain[row, cell], descending=True, stable=True).indices
     order = by_gain[torch.sort(row[by_gain], stable=True).indices]
     row, cell = row[order], cell[order]
