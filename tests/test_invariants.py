@@ -69,10 +69,11 @@ def test_batched_env_observations_are_each_envs_context_observation(
     )
     obs, _ = env.reset(seed=4)
     rng = np.random.default_rng(2)
+    nvec = env.single_action_space.nvec
     for step in range(quick_config.timing.steps_per_period + 3):
         by_context = np.stack([context_observation(c) for c in env.periods.contexts()])
         np.testing.assert_array_equal(obs, by_context, err_msg=f"step {step}")
-        obs, *_ = env.step(rng.integers(0, [2] * 4 + [3] * 4, size=(3, 8)))
+        obs, *_ = env.step(rng.integers(0, nvec, size=(3, len(nvec))))
     env.close()
 
 
