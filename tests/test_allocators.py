@@ -15,6 +15,7 @@ from racooper_sumo.rl.allocators import (
     AllocationContext,
     MaxFeaturesAllocator,
     MaxRateAllocator,
+    MaxValueAllocator,
     RandomAllocator,
     ValueWeightedMaxRateAllocator,
     coordinate_ascent,
@@ -28,7 +29,7 @@ NOISE_W = float(dbm_to_w(-114.0))
 RB_HZ = 1.5e6
 
 
-def _context(gain_lin, remaining=None, mask=None):
+def _context(gain_lin, remaining=None, mask=None, own_cells=None):
     num_links = gain_lin.shape[0]
     return AllocationContext(
         gain_lin=gain_lin,
@@ -39,6 +40,9 @@ def _context(gain_lin, remaining=None, mask=None):
         noise_w=NOISE_W,
         rb_bandwidth_hz=RB_HZ,
         link=SHANNON,
+        own_untransmitted_cells=(
+            np.full(num_links, 10) if own_cells is None else np.asarray(own_cells)
+        ),
     )
 
 
@@ -86,21 +90,98 @@ def test_max_rate_silences_padded_links():
     assert list(allocation.power_index[:2]) == [0, 0]
 
 
-def test_max_features_picks_two_most_remaining_on_different_rbs_at_max_power():
+def test_max_value_picks_two_most_remaining_on_different_rbs_at_max_power():
     gain_lin = np.array([[1e-10, 2e-10], [3e-10, 1e-10], [1e-10, 1e-10], [5e-10, 5e-10]])
     remaining = np.array([10.0, 500.0, 300.0, 0.0])
-    allocation = MaxFeaturesAllocator().allocate(_context(gain_lin, remaining))
+    allocation = MaxValueAllocator().allocate(_context(gain_lin, remaining))
     assert allocation.rb_index[1] == 0  # most remaining takes its better RB
     assert allocation.rb_index[2] == 1  # next takes the other RB
     assert allocation.rb_index[0] == NO_RB and allocation.rb_index[3] == NO_RB
     assert np.all(POWERS_W[allocation.power_index[[1, 2]]] == POWERS_W.max())
 
 
-def test_max_features_never_selects_links_with_nothing_left():
+def test_max_value_never_selects_links_with_nothing_left():
     gain_lin = np.ones((4, 2)) * 1e-10
     remaining = np.array([0.0, 0.0, 4.0, 0.0])
-    allocation = MaxFeaturesAllocator().allocate(_context(gain_lin, remaining))
+    allocation = MaxValueAllocator().allocate(_context(gain_lin, remaining))
     assert list(allocation.rb_index) == [NO_RB, NO_RB, 0, NO_RB]
+
+
+def test_max_features_ranks_by_own_cells_not_by_value():
+    """The paper's Max Features: the K CAVs with most untransmitted cells of their own, on
+    different RBs at max power, whatever the RSU's request (v_m) says."""
+    gain_lin = np.array([[1e-10, 2e-10], [3e-10, 1e-10], [1e-10, 1e-10], [5e-10, 5e-10]])
+    remaining = np.array([500.0, 0.1, 0.2, 300.0])  # Max Value's pick: links 0 and 3
+    own = np.array([5, 40, 30, 0])
+    allocation = MaxFeaturesAllocator().allocate(_context(gain_lin, remaining, own_cells=own))
+    assert allocation.rb_index.tolist() == [NO_RB, 0, 1, NO_RB]
+    assert np.all(POWERS_W[allocation.power_index[[1, 2]]] == POWERS_W.max())
+    # Nothing of its own left: never selected, even as the only candidate; padded slots never.
+    lone = MaxFeaturesAllocator().allocate(
+        _context(gain_lin, remaining, mask=np.array([1, 1, 0, 1], bool), own_cells=[0, 0, 9, 0])
+    )
+    assert lone.rb_index.tolist() == [NO_RB] * 4
+    with pytest.raises(ValueError, match="own_untransmitted_cells"):
+        MaxFeaturesAllocator().allocate(_context(gain_lin)._replace(own_untransmitted_cells=None))
+
+
+def _hand_made_period():
+    """A period of 4 CAVs whose selection state and RSU confidence are set by hand: CAV 0 has
+    40 confident cells of which 38 were sent, CAV 1 20 cells, both where the RSU is already
+    sure (confidence 0.99); CAVs 2 and 3 have 4 and 3 cells where the RSU sees nothing."""
+    from grid32 import config_32m
+
+    from racooper_sumo.perception.detector import EncodedBatch
+    from racooper_sumo.perception.model import BevDetector
+    from racooper_sumo.perception.selection import SelectionState
+    from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
+
+    torch = pytest.importorskip("torch")
+    config = config_32m()
+    torch.manual_seed(0)
+    detector = BevDetector(config.perception, config.features).eval()
+    m, k, t, ts = 4, 2, config.timing.steps_per_period, config.timing.substeps_per_step
+    gain = np.ones((t, ts, m, k)) * 1e-10
+    gain[..., 1, 0] = 3e-10  # CAV 1's better RB is 0
+    channel = PeriodChannel(
+        csi_gain_lin=gain[:, 0].copy(), gain_lin=gain, large_scale_gain_db=np.full(m, -100.0),
+        fading_power=np.ones((t, m, k)), link_mask=np.ones(m, dtype=bool),
+    )  # fmt: skip
+    periods = CollaborativePeriods(config, detector, 1, POWERS_W, NOISE_W)
+    c = config.features.values_per_cell
+    encoded = EncodedBatch(
+        torch.zeros(1, c, 32, 32), torch.zeros(1, m, c, 32, 32), torch.ones(1, m, dtype=bool)
+    )
+    periods.start([0], [channel], encoded, [np.zeros((0, 5))])
+    confidence = torch.zeros(1, m, 32, 32)
+    sent = torch.zeros(1, m, 32, 32, dtype=torch.bool)
+    confidence[0, 0].view(-1)[:40] = 0.9
+    sent[0, 0].view(-1)[:38] = True
+    confidence[0, 1].view(-1)[100:120] = 0.9
+    confidence[0, 2].view(-1)[600:604] = 0.9
+    confidence[0, 3].view(-1)[700:703] = 0.9
+    rsu = torch.zeros(1, 32, 32)
+    rsu.view(-1)[:400] = 0.99
+    periods.selection = SelectionState(confidence, sent, periods.cav_mask.clone())
+    periods.rsu_confidence = rsu
+    periods._value = None  # the state was set by hand: v_m from it, not from the start
+    return periods
+
+
+def test_max_features_and_max_value_differ_on_a_hand_made_period():
+    """Many own cells the RSU already sees against few it wants: Max Features takes CAVs 1
+    and 2 (20 and 4 unsent cells of their own; CAV 0 has sent 38 of its 40), Max Value
+    CAVs 2 and 3 (v = 3.6 and 2.7 against 0.018 and 0.18)."""
+    periods = _hand_made_period()
+    context = periods.contexts()[0]
+    assert context.own_untransmitted_cells.tolist() == [2, 20, 4, 3]
+    np.testing.assert_allclose(
+        context.remaining_value, [2 * 0.9 * 0.01, 20 * 0.9 * 0.01, 4 * 0.9, 3 * 0.9], rtol=1e-5
+    )
+    features = MaxFeaturesAllocator().allocate(context)
+    value = MaxValueAllocator().allocate(context)
+    assert features.rb_index.tolist() == [NO_RB, 0, 1, NO_RB]
+    assert sorted(np.flatnonzero(value.rb_index != NO_RB)) == [2, 3]
 
 
 def test_random_is_uniform_and_seeded():
@@ -192,7 +273,9 @@ def test_max_rate_switches_to_the_search_beyond_the_exhaustive_range():
     assert achieved >= start
 
 
-@pytest.mark.parametrize("name", ["random", "max_rate", "max_features", "weighted_max_rate"])
+@pytest.mark.parametrize(
+    "name", ["random", "max_rate", "max_features", "max_value", "weighted_max_rate"]
+)
 def test_every_baseline_allocates_at_sixteen_cavs_and_eight_rbs(name):
     rng = np.random.default_rng(3)
     gain_lin = 10 ** (rng.uniform(-115, -85, size=(16, 8)) / 10)

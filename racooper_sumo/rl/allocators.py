@@ -10,8 +10,12 @@ Baselines (paper Section V-A):
   actions (1296 at M=4, K=2, P=3), all evaluated in one vectorised call of Eq. (12), while
   that is cheap (`EXHAUSTIVE_MAX_ACTIONS`); beyond (M up to 16, K up to 8), coordinate ascent
   from several starts (`coordinate_ascent`, its gap to the optimum measured in the tests).
-- Max Features: the K links with most remaining value, one per RB, at the maximum power;
-  the other links stay silent.
+- Max Features: the K links whose CAVs have the most untransmitted sparse features of their
+  own (cells of their sparse confidence map not yet sent), blind to the RSU's request, one per
+  RB, at the maximum power; the other links stay silent.
+
+Beyond the paper: Max Value (the K links of most remaining value v_m, Eq. 19, which weighs the
+RSU's request), value-weighted Max Rate, and the oracle (the ground truth's loss drop).
 """
 
 from __future__ import annotations
@@ -59,6 +63,11 @@ class AllocationContext(NamedTuple):
     None where the environment offers none."""
     link: LinkModel = LinkModel()
     """The link abstraction every rate of the search goes through (`ChannelConfig.link_model`)."""
+    own_untransmitted_cells: np.ndarray | None = None
+    """Cells of each CAV's own sparse confidence map (Where2comm's: confidence at or above
+    ``perception.sparse_confidence_threshold``) that it has not sent yet in this period: what
+    it has left of its own, whatever the RSU already sees. Shape [M], int (0 for a padded
+    slot). None where the environment does not count them (`max_features` then refuses)."""
 
 
 class Allocation(NamedTuple):
@@ -314,12 +323,34 @@ class ValueWeightedMaxRateAllocator:
         return _search(context, np.asarray(value, dtype=np.float64), self._rng)
 
 
-class MaxFeaturesAllocator:
-    """Max Features: the K links with most remaining value, on different RBs, at max power.
+def _top_links_on_free_rbs(context: AllocationContext, score: np.ndarray) -> Allocation:
+    """The K links of highest ``score`` [M] (above 0, real links only), one per RB, at the
+    maximum power; the rest silent. The link of highest score takes its better RB (by
+    decision-time CSI), the next the best RB still free, and so on (the paper leaves open
+    which selected link gets which RB). Ties go to the lower link index (a stable sort)."""
+    num_links, num_rbs = context.gain_lin.shape
+    score = np.where(context.link_mask, score, 0)
+    order = np.argsort(-score, kind="stable")[:num_rbs]
+    rb_index = np.full(num_links, NO_RB, dtype=np.int64)
+    free = np.ones(num_rbs, dtype=bool)
+    for link in order:
+        if score[link] <= 0:
+            break
+        rb = int(np.argmax(np.where(free, context.gain_lin[link], -np.inf)))
+        rb_index[link] = rb
+        free[rb] = False
+    max_power = int(np.argmax(context.power_levels_w))
+    return Allocation(rb_index=rb_index, power_index=np.full(num_links, max_power))
 
-    The paper leaves open which selected link gets which RB; here the link with most remaining
-    value takes its better RB (by decision-time CSI), the next takes the best RB still free, and
-    so on. Links with nothing left are never selected; unselected links stay silent.
+
+class MaxFeaturesAllocator:
+    """Max Features (the paper's): "the two CAVs with the most remaining features", i.e. the
+    K links whose CAVs have the most untransmitted sparse features of their own
+    (`AllocationContext.own_untransmitted_cells`), on different RBs, at maximum power.
+
+    Blind to the RSU's request ("overly emphasizing local information"): a CAV with many
+    cells the RSU already sees well outranks one with a few cells the RSU lacks. CAVs with
+    nothing of their own left are never selected; unselected links stay silent.
     """
 
     name = "max_features"
@@ -328,20 +359,30 @@ class MaxFeaturesAllocator:
         del rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        num_links, num_rbs = context.gain_lin.shape
-        value = np.where(context.link_mask, context.remaining_value, 0.0)
-        # Stable sort on -value: ties go to the lower link index, so the choice is reproducible.
-        order = np.argsort(-value, kind="stable")[:num_rbs]
-        rb_index = np.full(num_links, NO_RB, dtype=np.int64)
-        free = np.ones(num_rbs, dtype=bool)
-        for link in order:
-            if value[link] <= 0:
-                break
-            rb = int(np.argmax(np.where(free, context.gain_lin[link], -np.inf)))
-            rb_index[link] = rb
-            free[rb] = False
-        max_power = int(np.argmax(context.power_levels_w))
-        return Allocation(rb_index=rb_index, power_index=np.full(num_links, max_power))
+        if context.own_untransmitted_cells is None:
+            raise ValueError(
+                "max_features needs each CAV's untransmitted cells "
+                "(AllocationContext.own_untransmitted_cells); run it through "
+                "CollaborativePeriods (racooper-sumo run --methods max_features)"
+            )
+        return _top_links_on_free_rbs(context, np.asarray(context.own_untransmitted_cells))
+
+
+class MaxValueAllocator:
+    """Max Value (beyond the paper): the K links with most remaining value v_m^t (Eq. 19), on
+    different RBs, at maximum power.
+
+    Value-aware where Max Features is not: v_m sums the CAV's gain G_m = C_m (1 - C_0), so it
+    counts only what the RSU still lacks. Links with no value left are never selected.
+    """
+
+    name = "max_value"
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        return _top_links_on_free_rbs(context, np.asarray(context.remaining_value, np.float64))
 
 
 ORACLE_MAX_JOINT_ACTIONS = 4096
@@ -387,6 +428,7 @@ BASELINES: dict[str, type] = {
     RandomAllocator.name: RandomAllocator,
     MaxRateAllocator.name: MaxRateAllocator,
     MaxFeaturesAllocator.name: MaxFeaturesAllocator,
+    MaxValueAllocator.name: MaxValueAllocator,
     ValueWeightedMaxRateAllocator.name: ValueWeightedMaxRateAllocator,
     OracleAllocator.name: OracleAllocator,
 }

@@ -380,8 +380,16 @@ class CollaborativePeriods:
             raise RuntimeError(f"env {env} has no period loaded; call start() first")
         return channel
 
+    def own_untransmitted_cells(self) -> np.ndarray:
+        """Cells of each CAV's own sparse confidence map it has not sent yet (Eq. 7's masked
+        confidence above 0; 0 for a padded slot), whatever the RSU sees. Shape [E, M], int."""
+        masked = self.selection.cav_confidence_masked
+        return (masked > 0).flatten(2).sum(dim=2).numpy()
+
     def contexts(self) -> list[AllocationContext]:
+        """What every env's allocator sees at its current step (`AllocationContext`)."""
         value = self.remaining_value()
+        own_cells = self.own_untransmitted_cells()
         contexts = []
         for env in range(self.num_envs):
             channel = self._channel(env)
@@ -399,6 +407,7 @@ class CollaborativePeriods:
                     num_steps=self.steps,
                     det_loss_after=functools.partial(self.det_loss_after, env),
                     link=self.link,
+                    own_untransmitted_cells=own_cells[env],
                 )
             )
         return contexts
