@@ -42,14 +42,26 @@ NETCONVERT_OPTIONS = (
 right-hand traffic."""
 
 
-BUNDLED_NET = (
-    Path(__file__).resolve().parents[1] / "sumo_scenarios" / "intersection" / "intersection.net.xml"
-)
-"""The bundled intersection (V2X-Sim-like four-way crossing)."""
-
-
 class ScenarioError(ValueError):
     """A scenario file (net, routes, polygons) is missing or invalid; the message names it."""
+
+
+BUNDLED_NETS = {"intersection": "intersection/intersection.net.xml", "grid": "grid/grid.net.xml"}
+"""The bundled nets by name: the four-way crossing and the 3 x 3 city grid, each with its
+sources and buildings beside it (package data, `bundled_net`)."""
+
+
+def bundled_net(name: str) -> Path:
+    """Path of the bundled net ``name`` (a key of `BUNDLED_NETS`)."""
+    if name not in BUNDLED_NETS:
+        raise ScenarioError(
+            f"bundled net {name!r}: unknown; known: {', '.join(BUNDLED_NETS)} (or pass a path)"
+        )
+    return Path(__file__).resolve().parents[1] / "sumo_scenarios" / BUNDLED_NETS[name]
+
+
+BUNDLED_NET = bundled_net("intersection")
+"""The bundled intersection (V2X-Sim-like four-way crossing)."""
 
 
 @dataclass(frozen=True, eq=False)

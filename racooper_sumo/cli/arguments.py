@@ -10,8 +10,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from racooper_sumo.config import SimConfig, load_config, with_overrides
-from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
+from racooper_sumo.config import SimConfig, with_overrides
+from racooper_sumo.scenario import ScenarioError
+from racooper_sumo.tasks import DEFAULT_TASK, Task, load_task, task_names
 
 
 class UsageError(Exception):
@@ -52,15 +53,34 @@ def finite_float(text: str) -> float:
     return value
 
 
+def add_task_argument(parser: argparse.ArgumentParser) -> None:
+    """``--task NAME``: a named task's configuration, net and protocol (`racooper_sumo.tasks`)."""
+    parser.add_argument(
+        "--task",
+        metavar="NAME",
+        help=f"named task ({', '.join(task_names())}, or a task .toml file): its configuration "
+        "under --config and the options, its net unless --net (default: default, today's "
+        "defaults; `racooper-sumo task list`)",
+    )
+
+
+def task_of(args: argparse.Namespace) -> Task | None:
+    """The task of ``--task`` (None without it); ValueError in one line for an unknown one."""
+    name = getattr(args, "task", None)
+    return None if name is None else load_task(name)
+
+
 def add_sim_arguments(parser: argparse.ArgumentParser, many_rsus: bool = False) -> None:
     parser.add_argument(
         "--net",
         type=Path,
-        default=BUNDLED_NET,
-        help="SUMO .net.xml, any net with a junction (default: the bundled four-way "
-        "intersection); the RSU stands at the junction with most incoming edges",
+        help="SUMO .net.xml, any net with a junction (default: the task's, the bundled "
+        "four-way intersection); the RSU stands at the junction with most incoming edges",
     )
-    parser.add_argument("--config", type=Path, help="TOML file overriding configuration fields")
+    add_task_argument(parser)
+    parser.add_argument(
+        "--config", type=Path, help="TOML file overriding configuration fields (over --task's)"
+    )
     parser.add_argument(
         "--density", type=finite_float, help="traffic demand per approach [veh/h] (default 600)"
     )
@@ -95,7 +115,13 @@ def add_rsu_junction(parser: argparse.ArgumentParser, many: bool = False) -> Non
 
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
-    config = load_config(args.config)
+    """The configuration of the options: the task's (``--task``, default `default`), the
+    ``--config`` file on top, then each explicit option. Without ``--net``, ``args.net`` becomes
+    the task's net."""
+    task = task_of(args) or load_task(DEFAULT_TASK)
+    if args.net is None:
+        args.net = task.net
+    config = task.config(args.config)
     overrides: dict[str, Any] = {}
     if args.density is not None:
         overrides.setdefault("traffic", {})["density_veh_per_h"] = args.density

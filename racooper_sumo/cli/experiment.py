@@ -10,16 +10,18 @@ from racooper_sumo.cli.arguments import (
     UsageError,
     add_data_arguments,
     add_rsu_junction,
+    add_task_argument,
     backend_of,
     check_net,
     positive_int,
     resolve_data_arguments,
+    task_of,
     whole_number,
 )
 from racooper_sumo.cli.output import OutputFolder
-from racooper_sumo.config import config_overrides, load_config, with_overrides
+from racooper_sumo.config import with_overrides
 from racooper_sumo.protocol import MAP_SEEDS
-from racooper_sumo.scenario import BUNDLED_NET
+from racooper_sumo.tasks import DEFAULT_TASK, Task, load_task
 
 CITY_SWEEPS = ("ap", "bandwidth", "period", "density", "speed", "fading", "low_bandwidth")
 """The sweeps that run a city (``--rsu-junction all`` or a list) on its live SUMO run."""
@@ -28,6 +30,7 @@ CITY_SWEEPS = ("ap", "bandwidth", "period", "density", "speed", "fading", "low_b
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import names_city
 
+    _apply_task(args)
     spec = args.rsu_junction
     if names_city(spec):
         from racooper_sumo.cli.arguments import check_net_rsus
@@ -81,7 +84,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--reference {args.reference}: not among the methods ({', '.join(methods)}); "
             "pass one of them, or add it to --methods or as --policy NAME=FILE"
         )
-    base = config_overrides(args.config) if args.config is not None else {}
+    base = _task(args).base_overrides(args.config)
     backend = backend_of(args)
     if args.weights is not None:
         raise UsageError(
@@ -89,7 +92,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             "(experiment regime takes it)"
         )
     if args.name in ("case_study", "all"):
-        config = load_config(args.config)
+        config = _task(args).config(args.config)
         if args.rsu_junction:
             config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
         if args.quick:
@@ -210,7 +213,7 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
             "experiment regime --data: the regime is measured on live scenes; drop --data "
             "(run --data evaluates the methods on recorded frames)"
         )
-    config = load_config(args.config)
+    config = _task(args).config(args.config)
     if args.rsu_junction:
         config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
     if args.weights is not None and not Path(args.weights).is_file():
@@ -245,10 +248,11 @@ def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
         raise UsageError(
             "experiment regime-map --data: the map is measured on live scenes; drop --data"
         )
-    if args.config is not None:
+    if args.config is not None or args.task is not None:
+        flag = "--config" if args.config is not None else "--task"
         raise UsageError(
-            "experiment regime-map --config: the map sets every lever itself "
-            "(regime_map.LEVERS); drop --config"
+            f"experiment regime-map {flag}: the map sets every lever itself "
+            f"(regime_map.LEVERS); drop {flag}"
         )
     if args.weights is not None and not Path(args.weights).is_file():
         raise UsageError(f"--weights {args.weights}: not found; pass an existing detector file")
@@ -267,6 +271,21 @@ def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
     print("\n".join(lines))
     print(f"wrote {png}, {summary} and regime_map_*.csv in {out}")
     return 0
+
+
+def _task(args: argparse.Namespace) -> Task:
+    """The task of ``--task`` (default: `default`)."""
+    return task_of(args) or load_task(DEFAULT_TASK)
+
+
+def _apply_task(args: argparse.Namespace) -> None:
+    """The task's net and RSU junction where ``--net`` and ``--rsu-junction`` are not given
+    (its overrides are the sweep's base, under --config: `_task`)."""
+    task = _task(args)
+    if args.net is None:
+        args.net = task.net
+    if args.rsu_junction is None:
+        args.rsu_junction = task.rsu_junction
 
 
 def _with_rsu_junction(overrides: dict, junction: str) -> dict:
@@ -328,7 +347,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     experiment.add_argument(
         "--weights", type=Path, help="detector weights (regime only; default: the shipped ones)"
     )
-    experiment.add_argument("--net", type=Path, default=BUNDLED_NET, help="SUMO .net.xml")
+    experiment.add_argument(
+        "--net", type=Path, help="SUMO .net.xml (default: the task's, the bundled intersection)"
+    )
+    add_task_argument(experiment)
     add_rsu_junction(experiment, many=True)
     experiment.add_argument("--quick", action="store_true", help="few points, 1 seed, 3 periods")
     experiment.add_argument("--seeds", type=positive_int, help="seeds per point (default 3)")

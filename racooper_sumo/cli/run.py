@@ -15,11 +15,12 @@ from racooper_sumo.cli.arguments import (
     positive_int,
     resolve_data_arguments,
     sim_config,
+    task_of,
 )
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.phy.link import describe as describe_link
-from racooper_sumo.scenario import BUNDLED_NET
+from racooper_sumo.tasks import DEFAULT_TASK, load_task
 
 
 def _whole_sumo_steps(gap_s: float, config: SimConfig) -> float:
@@ -55,6 +56,9 @@ def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[
 
 def _cmd_run(args: argparse.Namespace) -> int:
     config = sim_config(args)
+    task = task_of(args)
+    if args.policy is None and task is not None:
+        args.policy = task.policy_path  # the task's own shipped `racooper`, if it names one
     resolve_data_arguments(args)
     frames = None
     junction_ids: tuple[str, ...] = ()
@@ -238,9 +242,10 @@ def _check_data_run(args: argparse.Namespace) -> None:
     """``run --data``: the root exists and no live-traffic option is given."""
     from racooper_sumo.rl.evaluate import EPISODE_GAP_S
 
+    task_net = (task_of(args) or load_task(DEFAULT_TASK)).net  # --net's default
     for name, flag in LIVE_ONLY_RUN_OPTIONS:
         value = getattr(args, name)
-        if value is not None and not (name == "net" and value == BUNDLED_NET):
+        if value is not None and not (name == "net" and value == task_net):
             raise UsageError(
                 f"{flag} sets live SUMO traffic; with --data {args.data} the frames bring their "
                 f"own: drop {flag}"
@@ -343,7 +348,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "weighted_max_rate, racooper, flat_ppo, rsu_alone, all_features (default: all but "
         "weighted_max_rate, the learned ones where their shipped weights fit the configuration)",
     )
-    run.add_argument("--policy", type=Path, help="HPPO policy (default: the shipped one)")
+    run.add_argument(
+        "--policy", type=Path, help="HPPO policy (default: the task's, else the shipped one)"
+    )
     run.add_argument(
         "--gap-s",
         type=finite_float,
