@@ -13,6 +13,10 @@ TEST_SEEDS = tuple(range(10))
 MAP_SEEDS = tuple(range(500, 505))
 """``experiment regime-map``: the seeds that chose the default scene and rate model."""
 
+CROWDING_SEEDS = tuple(range(600, 605))
+"""``experiment crowding``: the seeds whose sweep chooses task ``crowded`` (docs/results.md,
+"Task `crowded`: the rule that chooses it")."""
+
 VALIDATION_SEEDS = tuple(range(900, 905))
 """Choosing a learned policy (docs/results.md, "Choosing the shipped policy"):
 ``experiment ap --first-seed 900 --seeds 5``."""

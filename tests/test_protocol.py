@@ -6,14 +6,20 @@ import pytest
 
 from racooper_sumo import experiments, regime_map
 from racooper_sumo.cli import main
-from racooper_sumo.protocol import MAP_SEEDS, TEST_SEEDS, VALIDATION_SEEDS
+from racooper_sumo.protocol import CROWDING_SEEDS, MAP_SEEDS, TEST_SEEDS, VALIDATION_SEEDS
 
 
 def test_seed_sets_are_disjoint():
-    sets = {"test": TEST_SEEDS, "map": MAP_SEEDS, "validation": VALIDATION_SEEDS}
+    sets = {
+        "test": TEST_SEEDS,
+        "map": MAP_SEEDS,
+        "crowding": CROWDING_SEEDS,
+        "validation": VALIDATION_SEEDS,
+    }
     for (a, sa), (b, sb) in itertools.combinations(sets.items(), 2):
         assert not set(sa) & set(sb), f"{a} and {b} share seeds"
     assert len(TEST_SEEDS) == 10 and len(MAP_SEEDS) >= 5 and len(VALIDATION_SEEDS) >= 5
+    assert len(CROWDING_SEEDS) == 5
 
 
 class _Seen(Exception):

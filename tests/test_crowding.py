@@ -1,0 +1,133 @@
+"""The rule that chooses task ``crowded`` from the crowding sweep, on hand-made tables."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from racooper_sumo import crowding
+from racooper_sumo.crowding import CrowdingPoint
+
+SEEDS = (600, 601, 602, 603, 604)
+
+
+def _rows(point: CrowdingPoint, method: str, ap50) -> list[dict]:
+    values = np.broadcast_to(np.asarray(ap50, dtype=float), (len(SEEDS),))
+    return [
+        {"x": point.name, "seed": s, "method": method, "ap50": v, "ap70": v / 2}
+        for s, v in zip(SEEDS, values, strict=True)
+    ]
+
+
+def _point(point: CrowdingPoint, heuristic: float, oracle, lookahead=None) -> list[dict]:
+    """A point where max_value reaches ``heuristic``, the others less, and the oracle (and the
+    look-ahead, if given) its values per seed."""
+    rows = _rows(point, "random", heuristic - 0.05)
+    rows += _rows(point, "max_rate", heuristic - 0.10)
+    rows += _rows(point, "weighted_max_rate", heuristic - 0.01)
+    rows += _rows(point, "max_features", heuristic - 0.02)
+    rows += _rows(point, "max_value", heuristic)
+    rows += _rows(point, "oracle", oracle)
+    if lookahead is not None:
+        rows += _rows(point, "oracle_lookahead", lookahead)
+    rows += _rows(point, "rsu_alone", 0.5) + _rows(point, "all_features", 0.99)
+    return rows
+
+
+SPREAD = np.array([-0.01, 0.0, 0.01, 0.0, 0.0])
+"""Per-seed deviations of a lead: mean 0, so a lead's mean is what the test sets."""
+
+
+def test_the_lead_is_the_yardstick_minus_the_best_heuristic_with_a_t_interval():
+    point = CrowdingPoint(8, 3.0, 200)
+    oracle = 0.80 + 0.03 + SPREAD
+    lookahead = 0.80 + 0.04 + 2 * SPREAD  # the better yardstick by mean
+    table = crowding.leads(pd.DataFrame(_point(point, 0.80, oracle, lookahead)))
+    row = table.iloc[0]
+    assert row["yardstick"] == "oracle_lookahead" and row["best_heuristic"] == "max_value"
+    diff = lookahead - 0.80
+    half = stats.t.ppf(0.975, 4) * diff.std(ddof=1) / np.sqrt(5)
+    assert row["lead_ap50"] == pytest.approx(diff.mean())
+    assert row["lead_ap50_ci95"] == pytest.approx(half)
+    assert row["above_zero"] and row["seeds"] == 5
+    assert (row["num_links"], row["bandwidth_mhz"], row["period_ms"]) == (8, 3.0, 200)
+
+
+def test_a_point_whose_interval_is_above_zero_beats_a_larger_lead_that_is_not():
+    sure = CrowdingPoint(8, 1.0, 100)
+    noisy = CrowdingPoint(16, 5.0, 200)
+    rows = _point(sure, 0.80, 0.80 + 0.01 + SPREAD / 10)
+    rows += _point(noisy, 0.80, 0.80 + 0.05 + np.array([-0.2, 0.2, -0.1, 0.1, 0.0]))
+    table = crowding.leads(pd.DataFrame(rows))
+    assert list(table["above_zero"]) == [True, False]
+    choice = crowding.choose(table)
+    assert choice.point == sure and choice.above_zero
+    assert choice.lead_ap50 == pytest.approx(0.01) and not choice.target_met
+
+
+def test_ties_go_to_3_mhz_then_200_ms_then_the_smaller_m():
+    lead = 0.03 + SPREAD / 10
+    within = 0.0305 + SPREAD / 10  # 0.05 point above: a tie (within 0.1 point)
+    base = [
+        *_point(CrowdingPoint(16, 5.0, 200), 0.8, 0.8 + within),
+        *_point(CrowdingPoint(12, 3.0, 100), 0.8, 0.8 + lead),
+        *_point(CrowdingPoint(16, 3.0, 200), 0.8, 0.8 + lead),
+        *_point(CrowdingPoint(8, 3.0, 200), 0.8, 0.8 + lead),
+    ]
+    choice = crowding.choose(crowding.leads(pd.DataFrame(base)))
+    assert choice.point == CrowdingPoint(8, 3.0, 200)  # 3 MHz, 200 ms, then the smaller M
+    assert choice.target_met  # 3 points of AP@0.5
+    no_paper_period = [r for r in base if not r["x"].endswith("_200ms") or "5MHz" in r["x"]]
+    choice = crowding.choose(crowding.leads(pd.DataFrame(no_paper_period)))
+    assert choice.point == CrowdingPoint(12, 3.0, 100)  # the paper's bandwidth before its period
+    # Out of the tie (0.2 point above): the larger lead wins whatever its bandwidth.
+    clear = [
+        *_point(CrowdingPoint(16, 5.0, 100), 0.8, 0.8 + 0.032 + SPREAD / 10),
+        *_point(CrowdingPoint(8, 3.0, 200), 0.8, 0.8 + lead),
+    ]
+    assert crowding.choose(crowding.leads(pd.DataFrame(clear))).point == CrowdingPoint(16, 5.0, 100)
+
+
+def test_without_an_interval_above_zero_the_largest_mean_lead_is_chosen():
+    noise = np.array([-0.2, 0.2, -0.1, 0.1, 0.0])
+    rows = [
+        *_point(CrowdingPoint(4, 3.0, 200), 0.8, 0.8 + 0.002 + noise),
+        *_point(CrowdingPoint(12, 1.0, 100), 0.8, 0.8 + 0.015 + noise),
+        *_point(CrowdingPoint(16, 3.0, 100), 0.8, 0.8 - 0.01 + noise),
+    ]
+    table = crowding.leads(pd.DataFrame(rows))
+    assert not table["above_zero"].any()
+    choice = crowding.choose(table)
+    assert choice.point == CrowdingPoint(12, 1.0, 100)
+    assert not choice.above_zero and not choice.target_met
+
+
+def test_the_best_heuristic_is_the_best_by_mean_and_never_a_bound_or_a_yardstick():
+    point = CrowdingPoint(4, 3.0, 200)
+    rows = _point(point, 0.7, 0.75 + SPREAD)
+    for row in rows:  # weighted Max Rate now the best heuristic; all features far above all
+        if row["method"] == "weighted_max_rate":
+            row["ap50"] = 0.72
+    table = crowding.leads(pd.DataFrame(rows))
+    assert table.iloc[0]["best_heuristic"] == "weighted_max_rate"
+    assert table.iloc[0]["yardstick"] == "oracle"
+    assert table.iloc[0]["lead_ap50"] == pytest.approx(0.03)
+    paired = crowding.paired_against_best(pd.DataFrame(rows))
+    oracle = paired[paired["method"] == "oracle"].iloc[0]
+    assert oracle["reference"] == "weighted_max_rate" and oracle["ap50"] == pytest.approx(0.03)
+
+
+def test_points_follow_the_rule_and_name_their_overrides():
+    grid = crowding.points()
+    assert len(grid) == 4 * 3 * 2
+    assert {p.num_links for p in grid} == {4, 8, 12, 16}
+    point = CrowdingPoint(12, 5.0, 100)
+    assert crowding.parse_point(point.name) == point
+    assert point.overrides() == {
+        "channel": {"num_links": 12, "num_rbs": 2, "bandwidth_hz": 5_000_000},
+        "traffic": {"cav_penetration": pytest.approx(0.45)},
+        "timing": {"period_ms": 100},
+    }
+    assert [crowding.penetration(m) for m in (4, 8, 16, 40)] == pytest.approx([0.15, 0.3, 0.6, 1])
+    with pytest.raises(ValueError, match="M16_3MHz_200ms"):
+        crowding.parse_point("sixteen")
