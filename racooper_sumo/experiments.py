@@ -174,11 +174,14 @@ def run_point(
     policies: Mapping[str, str] | None = None,
 ) -> list[dict]:
     """One (point, seed): every method over ``episodes`` live periods, or over the frames of
-    ``data``; one summary row each. ``policies``: more HPPO policies, method name -> file."""
+    ``data``; one summary row each. ``methods``: built-in names and plug-in specs
+    (`rl.plugins.MethodSpec.spec`, text, imported here: this may be a worker process);
+    ``policies``: more HPPO policies, method name -> file."""
     import torch
 
     from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.rl.evaluate import run_episodes, run_frames, summarize
+    from racooper_sumo.rl.plugins import parse_method_items, plugin_factories
     from racooper_sumo.rl.policies import learned_allocators
 
     torch.set_num_threads(1)  # one process per core
@@ -189,7 +192,10 @@ def run_point(
     detector = load_detector(None, config.perception, config.features)
     learned = learned_allocators()
     learned.update(named_policies(policies or {}, config))
-    chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
+    specs = parse_method_items(methods, reserved=policies or {})
+    learned.update(plugin_factories(specs))
+    names = [s.name for s in specs]
+    chosen = [m for m in names if m in learned or m not in ("racooper", "flat_ppo")]
     if data is not None:
         from racooper_sumo.recorded import RecordedScenes, split_frames
 
@@ -335,9 +341,48 @@ def run_sweep(
     (AP over every RSU's frames) go to the CSV, every RSU's rows to ``<name>_rsu.csv``
     (column ``rsu``). ``backend="ray"`` starts a local Ray with
     ``workers`` CPUs, or joins the cluster at ``ray_address`` (``ray.init(address=...)``: a
-    head's ``HOST:PORT``, or ``auto``) and takes as many of its CPUs as it offers."""
+    head's ``HOST:PORT``, or ``auto``) and takes as many of its CPUs as it offers.
+
+    ``methods``: built-in names and plug-in specs (`rl.plugins.MethodSpec.spec`), resolved
+    here to learn their names and again, from the text, in the process running each point.
+    A sweep that fails before any point is recorded leaves none of its files."""
+    from racooper_sumo.rl.plugins import parse_method_items
+
+    specs = {s.name: s.spec for s in parse_method_items(methods, reserved=policies or {})}
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{experiment.name}.csv"
+    kept = [out_dir / f"{experiment.name}_{part}.json" for part in ("data", "config")]
+    fresh = [keeper for keeper in kept if not keeper.exists()]
+    try:
+        return _run_points(
+            experiment, out_dir, path, seeds, episodes, specs, net, workers, backend,
+            quick_warmup, on_point, data, policies, base_overrides, ray_address,
+        )  # fmt: skip
+    except BaseException:
+        if not path.is_file():  # nothing recorded: leave nothing
+            for keeper in fresh:
+                keeper.unlink(missing_ok=True)
+        raise
+
+
+def _run_points(
+    experiment: Experiment,
+    out_dir: Path,
+    path: Path,
+    seeds: Sequence[int],
+    episodes: int,
+    specs: Mapping[str, str],
+    net: Path,
+    workers: int,
+    backend: str,
+    quick_warmup: bool,
+    on_point: Callable[[str], None],
+    data: DataFrames | None,
+    policies: Mapping[str, str] | None,
+    base_overrides: Mapping[str, Any] | None,
+    ray_address: str | None,
+) -> Path:
+    """`run_sweep`'s work once the methods are known: ``specs`` {name: spec}."""
     if data is not None:
         _check_same_data(out_dir / f"{experiment.name}_data.json", data)
     base = dict(base_overrides or {})
@@ -350,7 +395,7 @@ def run_sweep(
     todo, missing = [], []
     for p in experiment.points:
         for s in seeds:
-            left = [m for m in methods if m not in done.get(_key(p.x, s), set())]
+            left = [m for m in specs if m not in done.get(_key(p.x, s), set())]
             if left:
                 todo.append((p, s))
                 missing.append(left)
@@ -372,7 +417,7 @@ def run_sweep(
         on_point(f"{experiment.name}: x={point.x} seed={seed} done")
 
     args = [
-        (p.overrides, s, episodes, left, str(net), quick_warmup, data, policies)
+        (p.overrides, s, episodes, [specs[m] for m in left], str(net), quick_warmup, data, policies)
         for (p, s), left in zip(todo, missing, strict=True)
     ]
     if backend == "ray":
@@ -385,7 +430,7 @@ def run_sweep(
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             point, seed = futures[ready[0]]
-            record(point, seed, ray.get(ready[0]))
+            record(point, seed, _ray_result(ray, ready[0]))
     elif ray_address is not None:
         raise ValueError(f"ray_address={ray_address!r} needs backend='ray'")
     elif backend == "local":
@@ -394,12 +439,31 @@ def run_sweep(
             futures = {
                 pool.submit(run_point, *a): (p, s) for a, (p, s) in zip(args, todo, strict=True)
             }
-            for future in as_completed(futures):
-                point, seed = futures[future]
-                record(point, seed, future.result())
+            try:
+                for future in as_completed(futures):
+                    point, seed = futures[future]
+                    record(point, seed, future.result())
+            except BaseException:
+                for future in futures:  # a failed point (a bad plug-in) ends the sweep now
+                    future.cancel()
+                raise
     else:
         raise ValueError(f"backend={backend!r} must be 'local' or 'ray'")
     return path
+
+
+def _ray_result(ray, ref):
+    """``ray.get(ref)``; a plug-in's error raised as itself, one line, not as Ray's wrapper
+    (whose message carries the worker's traceback)."""
+    from racooper_sumo.rl.plugins import PluginError
+
+    try:
+        return ray.get(ref)
+    except Exception as exc:
+        cause = getattr(exc, "cause", None)
+        if isinstance(cause, PluginError):
+            raise PluginError(cause.where, cause.what) from None
+        raise
 
 
 def mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:
@@ -656,9 +720,16 @@ def convergence_figure(frame: pd.DataFrame):
     return fig
 
 
-def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[str]) -> list[Path]:
+def case_study(
+    config: SimConfig,
+    net: Path,
+    out_dir: Path,
+    methods: Sequence[str],
+    policies: Mapping[str, str] | None = None,
+) -> list[Path]:
     """One intersection period (paper Fig. 10-11): per-CAV rate and remaining value over the T
-    steps for every method, and a BEV picture of each method's detections against the truth."""
+    steps for every method, and a BEV picture of each method's detections against the truth.
+    ``methods`` as `run_point` takes them (names and plug-in specs), ``policies`` too."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -669,11 +740,16 @@ def case_study(config: SimConfig, net: Path, out_dir: Path, methods: Sequence[st
     from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.perception.metrics import ap_at
     from racooper_sumo.rl.evaluate import run_episodes
+    from racooper_sumo.rl.plugins import parse_method_items, plugin_factories
     from racooper_sumo.rl.policies import learned_allocators
 
     detector = load_detector(None, config.perception, config.features)
     learned = learned_allocators()
-    chosen = [m for m in methods if m in learned or m not in ("racooper", "flat_ppo")]
+    learned.update(named_policies(policies or {}, config))
+    specs = parse_method_items(methods, reserved=policies or {})
+    learned.update(plugin_factories(specs))
+    names = [s.name for s in specs]
+    chosen = [m for m in names if m in learned or m not in ("racooper", "flat_ppo")]
     trace: list[dict] = []
     result = run_episodes(config, net, chosen, 1, detector, extra_allocators=learned, trace=trace)
     out_dir.mkdir(parents=True, exist_ok=True)

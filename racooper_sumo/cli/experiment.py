@@ -75,13 +75,18 @@ def _run_experiment(args: argparse.Namespace) -> int:
         return _experiment_regime(args, out)
     if args.name == "regime-map":
         return _experiment_regime_map(args, out)
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    from racooper_sumo.rl.plugins import parse_methods
+
     policies = _named_policies(args.policy or [])
-    methods += [name for name in policies if name not in methods]
+    # Plug-ins resolved and tried once here (a bad one refused before any point runs); the
+    # sweep sends their specs, text, to the processes that run the points.
+    specs = parse_methods(args.methods, _task(args).config(args.config), reserved=policies)
+    added = [name for name in policies if name not in [s.name for s in specs]]
+    names, methods = [s.name for s in specs] + added, [s.spec for s in specs] + added
     reference = args.reference or "racooper"
-    if args.reference is not None and args.reference not in methods:
+    if args.reference is not None and args.reference not in names:
         raise UsageError(
-            f"--reference {args.reference}: not among the methods ({', '.join(methods)}); "
+            f"--reference {args.reference}: not among the methods ({', '.join(names)}); "
             "pass one of them, or add it to --methods or as --policy NAME=FILE"
         )
     base = _task(args).base_overrides(args.config)
@@ -98,7 +103,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
         if args.quick:
             warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
             config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
-        for png in ex.case_study(config, args.net, out, methods):
+        for png in ex.case_study(config, args.net, out, methods, policies):
             print(f"wrote {png}")
         if args.name == "case_study":
             return 0
@@ -364,7 +369,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "--methods",
         default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
         "all_features",
-        help="methods (those without trained weights are skipped)",
+        help="methods: built-in names (those without trained weights are skipped) and plug-in "
+        "allocators, module:attr, path/to/file.py:attr or an entry point's name, each optionally "
+        "ALIAS=SPEC (docs/allocators.md)",
     )
     experiment.add_argument(
         "--x",

@@ -69,9 +69,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         gap_s = _whole_sumo_steps(args.gap_s, config)
     else:
         frames = _data_frames(args, config)
-    methods = None
+    methods, plugins = None, {}
     if args.methods is not None:
-        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+        from racooper_sumo.rl.plugins import parse_methods, plugin_factories
+
+        # Plug-ins resolved and tried once here: a bad one is refused before anything runs.
+        specs = parse_methods(args.methods, config)
+        methods, plugins = [s.name for s in specs], plugin_factories(specs)
     with OutputFolder(args.out) as out:
         from tqdm import tqdm
 
@@ -79,7 +83,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from racooper_sumo.perception.detector import load_detector
         from racooper_sumo.rl.evaluate import make_allocators, run_episodes, summarize
 
-        learned = _learned_methods(args, config, methods)
+        learned = {**_learned_methods(args, config, methods), **plugins}
         if methods is None:
             methods = ["random", "max_rate", "max_features", *learned, "rsu_alone", "all_features"]
         make_allocators(methods, learned)
@@ -344,9 +348,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     )
     run.add_argument(
         "--methods",
-        help="comma-separated methods among random, max_rate, max_features, "
-        "weighted_max_rate, racooper, flat_ppo, rsu_alone, all_features (default: all but "
-        "weighted_max_rate, the learned ones where their shipped weights fit the configuration)",
+        help="comma-separated methods: built-in (random, max_rate, max_features, "
+        "weighted_max_rate, racooper, flat_ppo, rsu_alone, all_features, ...) or plug-in "
+        "allocators, module:attr, path/to/file.py:attr, an installed entry point's name, each "
+        "optionally ALIAS=SPEC (docs/allocators.md). Default: all but weighted_max_rate, the "
+        "learned ones where their shipped weights fit the configuration",
     )
     run.add_argument(
         "--policy", type=Path, help="HPPO policy (default: the task's, else the shipped one)"
