@@ -47,6 +47,7 @@ from racooper_sumo.rl.evaluate import (
     summarize,
 )
 from racooper_sumo.rl.period import CollaborativePeriods
+from racooper_sumo.rl.plugins import PluginError, unwrap
 
 CROSS_STREAM = 4
 """Spawn key of the cross channels' SeedSequence child (the run's four streams are 0-3)."""
@@ -97,6 +98,7 @@ def run_city_episodes(
     allocating = [n for n, a in make_allocators(names, extra_allocators).items() if a is not None]
     # One allocator per RSU and method: each keeps its own state and stream.
     allocators = [make_allocators(names, extra_allocators) for _ in junction_ids]
+    _check_own_instances(allocators, allocating, junction_ids)
     streams = _streams(config.seed)
     sumo_seed = sumo_seed_of(streams.sumo)
     timing, channel_config = config.timing, config.channel
@@ -222,6 +224,26 @@ def run_city_episodes(
         for j in junction_ids
     }
     return CityResult(frame, per_rsu, {j: int(b) for j, b in zip(junction_ids, bands, strict=True)})
+
+
+def _check_own_instances(
+    allocators: Sequence[Mapping[str, Allocator | None]],
+    allocating: Sequence[str],
+    junction_ids: Sequence[str],
+) -> None:
+    """Every RSU runs its own instance of each method, its state and stream its own: a
+    plug-in whose factory hands one object to two RSUs is refused."""
+    for name in allocating:
+        owner: dict[int, str] = {}
+        for junction, per_rsu in zip(junction_ids, allocators, strict=True):
+            instance = unwrap(per_rsu[name])
+            if id(instance) in owner:
+                raise PluginError(
+                    f"plug-in {name}",
+                    f"its factory gave RSUs {owner[id(instance)]} and {junction} the same "
+                    "object; a city runs one instance per RSU: return a new one on each call",
+                )
+            owner[id(instance)] = junction
 
 
 def _stack_repeated(batches: list[EncodedBatch], times: int) -> EncodedBatch:
