@@ -52,12 +52,16 @@ sources and buildings beside it (package data, `bundled_net`)."""
 
 
 def bundled_net(name: str) -> Path:
-    """Path of the bundled net ``name`` (a key of `BUNDLED_NETS`)."""
+    """Path of the bundled net ``name`` (a key of `BUNDLED_NETS`): the package's copy, the
+    repository's sumo_scenarios/ in an editable install (`importlib.resources`)."""
+    from importlib import resources
+
     if name not in BUNDLED_NETS:
         raise ScenarioError(
             f"bundled net {name!r}: unknown; known: {', '.join(BUNDLED_NETS)} (or pass a path)"
         )
-    return Path(__file__).resolve().parents[1] / "sumo_scenarios" / BUNDLED_NETS[name]
+    # SUMO reads files by name, so the package must lie on disk (pip installs it so).
+    return Path(os.fspath(resources.files("racooper_sumo.sumo_scenarios") / BUNDLED_NETS[name]))
 
 
 BUNDLED_NET = bundled_net("intersection")
@@ -110,7 +114,7 @@ U_TURN_THRESHOLD_RAD = 5 * np.pi / 6
 
 CROSSING_MIN_INCOMING = 3
 """Incoming edges a junction needs to be a crossing (a T or more): RSU sites of ``all``, and
-the junctions a city's traffic turns at (`mobility.route_rates_per_s`)."""
+the junctions a city's traffic turns at (`demand.route_rates_per_s`)."""
 
 ALL_RSU_JUNCTIONS = "all"
 """``--rsu-junction`` / ``traffic.rsu_junction`` value for an RSU at every crossing."""
