@@ -19,6 +19,7 @@ from racooper_sumo.cli import (
     record,
     run,
     scenario,
+    task,
     train,
 )
 from racooper_sumo.cli.arguments import DATA_DEFAULTS, DATA_SPLITS, Parser, UsageError
@@ -27,7 +28,7 @@ from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
 
 __all__ = ["BUNDLED_NET", "DATA_DEFAULTS", "DATA_SPLITS", "build_parser", "main"]
 
-COMMAND_FAMILIES = (scenario, run, record, perception, train, policy, experiment, bench)
+COMMAND_FAMILIES = (scenario, task, run, record, perception, train, policy, experiment, bench)
 """Modules adding their subcommands, in the order ``--help`` lists them."""
 
 
