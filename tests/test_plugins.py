@@ -128,6 +128,24 @@ def test_a_plugin_runs_on_ray_workers_as_on_local_processes(tmp_path):
     pd.testing.assert_frame_equal(local, ray_rows)
 
 
+def test_a_plugin_runs_on_recorded_frames_leaving_the_builtins_rows_as_they_were(
+    tmp_path, untrained_detector_path, capsys
+):
+    fixture = ROOT / "tests" / "fixtures" / "v2xsim_mini"  # 3 frames of 2, 1 and 2 CAVs
+    common = ["run", "--data", str(fixture), "--split", "all", "--seed", "3"]
+    common += ["--weights", str(untrained_detector_path)]
+    alone, mixed = tmp_path / "alone", tmp_path / "mixed"
+    assert main([*common, "--methods", "random,max_rate", "--out", str(alone)]) == 0
+    methods = f"random,{PF}:ProportionalFair,max_rate"
+    assert main([*common, "--methods", methods, "--out", str(mixed)]) == 0
+    episodes = pd.read_csv(mixed / "episodes.csv")
+    pf = episodes[episodes["method"] == "proportional_fair"]
+    assert pf["token"].tolist() == ["sample_0", "sample_1", "sample_2"]
+    before = pd.read_csv(alone / "episodes.csv")
+    after = episodes[episodes["method"] != "proportional_fair"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(before, after, check_exact=True)
+
+
 RECORDING = """
 RUNS = []  # one dict per instance: resets (first draw of the stream) and allocations
 
@@ -158,6 +176,7 @@ def shared():
 """
 
 
+@pytest.mark.slow
 def test_a_city_runs_its_own_instance_and_stream_of_a_plugin_at_every_rsu(
     tmp_path, monkeypatch, capsys
 ):
@@ -197,6 +216,7 @@ def test_a_city_runs_its_own_instance_and_stream_of_a_plugin_at_every_rsu(
     assert not shared_out.exists()
 
 
+@pytest.mark.slow
 def test_an_installed_packages_entry_point_is_a_method(tmp_path, monkeypatch, quick, capsys):
     package = tmp_path / "rr_plugin"
     package.mkdir()
@@ -382,6 +402,7 @@ def test_a_plugin_failing_during_the_run_stops_it_in_one_line_leaving_nothing(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_plugin_failing_in_a_sweep_leaves_none_of_its_files(tmp_path, capsys):
     spec = f"{_plugin(tmp_path, _allocating(LATE['raising'][0]))}:Bad"
     out = tmp_path / "exp"
