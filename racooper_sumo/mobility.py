@@ -4,12 +4,10 @@ snapshot arrays of the vehicles, and the choice of CAVs around the RSU.
 Coordinates are SUMO/net coordinates [m] (the bundled net has the RSU junction at the origin);
 headings are counter-clockwise from +x (east) [rad], wrapped to (-pi, pi].
 
-Traffic (``write_routes``): every incoming edge of the RSU junction gets one SUMO flow per
-movement (left / straight / right, from the net geometry) with Poisson departures
-(``period="exp(rate)"``); the rates of an approach sum to ``density_veh_per_h / 3600`` [veh/s].
-A net of several crossings (a city grid) gets traffic on every road instead: every edge that
-enters the net at a crossing carries that demand, and vehicles turn at each crossing they reach
-by the same shares (`route_rates_per_s`).
+Traffic (``write_routes``): one SUMO flow per route of the demand (`demand`: the RSU
+junction's movements on a lone crossing, turns by the same shares at every crossing of a city,
+trips on a net without entries) with Poisson departures (``period="exp(rate)"``); the rates of
+an approach sum to ``density_veh_per_h / 3600`` [veh/s].
 Vehicle types are drawn per vehicle from a ``vTypeDistribution`` (car, truck, bus). Every type's
 ``maxSpeed`` and ``desiredMaxSpeed`` are the speed cap and its speed factor is at most 1, so each
 vehicle cruises at ``speedFactor * cap <= cap``. SUMO's own RNG, seeded from the instance's
@@ -29,7 +27,8 @@ import libsumo
 import numpy as np
 
 from racooper_sumo.config import TrafficConfig
-from racooper_sumo.scenario import Movement, ScenarioError, ScenarioInfo, load_scenario
+from racooper_sumo.demand import MIN_FLOW_RATE_PER_S, demand_flows
+from racooper_sumo.scenario import ScenarioError, ScenarioInfo, load_scenario
 
 
 class VehicleTypeSpec(NamedTuple):
@@ -80,8 +79,6 @@ the approaches then hold full queues instead of an ever-growing backlog of waiti
 
 ROUTE_DURATION_S = 86_400.0
 """End of the generated flows [s of simulated time]: one day, longer than any run."""
-
-MOVEMENT_KINDS = ("left", "straight", "right")
 
 
 class VehicleSnapshot(NamedTuple):
@@ -256,107 +253,6 @@ class CavSlots:
         return CavSelection(indices=indices, mask=indices >= 0, ids=np.array(slots, dtype=str))
 
 
-def movement_rates_per_s(
-    traffic: TrafficConfig, scenario: ScenarioInfo
-) -> dict[tuple[str, str], float]:
-    """Poisson departure rate [veh/s] of each movement (from_edge, to_edge) of the RSU junction.
-
-    Each approach carries ``density_veh_per_h / 3600``, split by the turn shares (straight: the
-    rest); several exits of one kind share it equally; a kind the approach lacks hands its share
-    to the kinds it has, in proportion.
-    """
-    approach_rate_per_s = traffic.density_veh_per_h / 3600.0
-    rates: dict[tuple[str, str], float] = {}
-    for from_edge in scenario.incoming_edges:
-        exits = [m for m in scenario.movements if m.from_edge == from_edge]
-        if not exits:
-            continue
-        for m, share, present_share, count in _turn_fractions(traffic, scenario, from_edge, exits):
-            rate = approach_rate_per_s * share / present_share / count
-            if rate > 0:
-                rates[(m.from_edge, m.to_edge)] = rate
-    if not rates:
-        raise ScenarioError(
-            f"SUMO net {scenario.net_path}: junction {scenario.junction_id} has no way through "
-            "it (no connections from an incoming to an outgoing edge); check the net's connections"
-        )
-    return rates
-
-
-def _turn_fractions(
-    traffic: TrafficConfig, scenario: ScenarioInfo, from_edge: str, exits: list[Movement]
-) -> list[tuple[Movement, float, float]]:
-    """(movement, share, present share x count) per exit of ``from_edge``: the movement takes
-    ``share / (present share x count)`` of the approach (`movement_rates_per_s`'s rule)."""
-    share = {
-        "left": traffic.turn_left_share,
-        "right": traffic.turn_right_share,
-        "straight": 1.0 - traffic.turn_left_share - traffic.turn_right_share,
-    }
-    counts = {kind: sum(m.turn == kind for m in exits) for kind in MOVEMENT_KINDS}
-    present_share = sum(share[kind] for kind in MOVEMENT_KINDS if counts[kind])
-    if present_share <= 0:
-        raise ScenarioError(
-            f"SUMO net {scenario.net_path}: approach {from_edge} has only "
-            f"{', '.join(k for k in MOVEMENT_KINDS if counts[k])} exits, whose traffic "
-            "shares are all 0; raise traffic.turn_left_share / turn_right_share"
-        )
-    return [(m, share[m.turn], present_share, counts[m.turn]) for m in exits]
-
-
-def route_rates_per_s(
-    traffic: TrafficConfig, scenario: ScenarioInfo
-) -> dict[tuple[str, ...], float]:
-    """Poisson departure rate [veh/s] of each route (a tuple of edge ids) of the demand.
-
-    A net with at most one crossing (`scenario.CROSSING_MIN_INCOMING`): the movements of the
-    RSU junction, ``(from_edge, to_edge)`` at `movement_rates_per_s`'s rates. A net of several
-    crossings: every entry edge (from a junction that is no crossing into a crossing) carries
-    ``density_veh_per_h / 3600``; at each crossing a vehicle takes a movement by the turn shares
-    (`movement_rates_per_s`'s rule), among the exits that do not lead back into a crossing it
-    has passed (no loops), and the route ends on the first edge into a junction that is no
-    crossing. A route's rate is the entry rate times the product of its turns' fractions.
-    """
-    crossings = scenario.crossing_movements
-    if len(crossings) < 2:
-        return {key: rate for key, rate in movement_rates_per_s(traffic, scenario).items()}
-    approach_rate_per_s = traffic.density_veh_per_h / 3600.0
-    to_node = scenario.edge_to_node
-    entries = sorted(
-        e
-        for e, node in to_node.items()
-        if node in crossings and scenario.edge_from_node[e] not in crossings
-    )
-    rates: dict[tuple[str, ...], float] = {}
-
-    def walk(route: tuple[str, ...], passed: frozenset[str], rate_per_s: float) -> None:
-        junction = to_node[route[-1]]
-        exits = [
-            m
-            for m in crossings[junction]
-            if m.from_edge == route[-1] and to_node[m.to_edge] not in passed
-        ]
-        if not exits:
-            return  # every way on loops back: such vehicles are not generated
-        for m, share, present_share, count in _turn_fractions(traffic, scenario, route[-1], exits):
-            turned_per_s = rate_per_s * share / present_share / count
-            if not turned_per_s > 0:
-                continue
-            if to_node[m.to_edge] in crossings:
-                walk((*route, m.to_edge), passed | {junction}, turned_per_s)
-            else:
-                rates[(*route, m.to_edge)] = turned_per_s
-
-    for entry in entries:
-        walk((entry,), frozenset(), approach_rate_per_s)
-    if not rates:
-        raise ScenarioError(
-            f"SUMO net {scenario.net_path}: no route leads from an entry edge through the "
-            "crossings to an exit; check the net's connections"
-        )
-    return rates
-
-
 def _vtype_shares(traffic: TrafficConfig) -> dict[str, float]:
     return {
         "car": max(0.0, 1.0 - traffic.truck_share - traffic.bus_share),
@@ -373,7 +269,7 @@ def write_routes(
 ) -> Path:
     """Write the SUMO route file (``.rou.xml``) of the traffic demand; returns its path.
 
-    One ``<flow>`` per route of ``route_rates_per_s`` from t = 0 to ``duration_s``, with
+    One ``<flow>`` per route of `demand.demand_flows` from t = 0 to ``duration_s``, with
     ``period="exp(rate)"`` (exponential gaps: a Poisson process), type drawn from the
     ``mixed`` vTypeDistribution, ``departLane="best"`` (the lane that leads to the exit) and
     ``departSpeed="max"`` (as fast as safe).
@@ -400,18 +296,18 @@ def write_routes(
             speedFactor=SPEED_FACTOR,
             probability=f"{vtype_share:.6f}",
         )
-    for edges, rate_per_s in route_rates_per_s(traffic, scenario).items():
-        route_id = "_".join(edges)
-        ET.SubElement(root, "route", id=route_id, edges=" ".join(edges))
+    vclasses = {types[name].vclass for name, share in _vtype_shares(traffic).items() if share > 0}
+    for flow in demand_flows(traffic, scenario, vclasses):
+        ET.SubElement(root, "route", id=flow.id, edges=" ".join(flow.edges))
         ET.SubElement(
             root,
             "flow",
-            id=route_id,
+            id=flow.id,
             type="mixed",
-            route=route_id,
+            route=flow.id,
             begin="0",
             end=f"{duration_s:.3f}",
-            period=f"exp({rate_per_s:.9f})",
+            period=f"exp({_rate_text(flow.rate_per_s)})",
             departLane="best",
             departSpeed="max",
         )
@@ -419,6 +315,12 @@ def write_routes(
     path.parent.mkdir(parents=True, exist_ok=True)
     ET.ElementTree(root).write(path, encoding="UTF-8", xml_declaration=True)
     return path
+
+
+def _rate_text(rate_per_s: float) -> str:
+    """A flow's rate as written: nine decimals, or six significant digits where nine decimals
+    would keep fewer than four (a whole approach under `demand.MIN_FLOW_RATE_PER_S`)."""
+    return f"{rate_per_s:.9f}" if rate_per_s >= MIN_FLOW_RATE_PER_S else f"{rate_per_s:.5e}"
 
 
 _active: SumoMobility | None = None

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from racooper_sumo.config import TrafficConfig
-from racooper_sumo.mobility import movement_rates_per_s, route_rates_per_s, write_routes
+from racooper_sumo.demand import movement_rates_per_s, route_rates_per_s
+from racooper_sumo.mobility import write_routes
 from racooper_sumo.scenario import (
     BUNDLED_NET,
     ScenarioError,

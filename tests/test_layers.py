@@ -16,7 +16,7 @@ import racooper_sumo
 PACKAGE = "racooper_sumo"
 ROOT = Path(racooper_sumo.__file__).resolve().parent
 
-BELOW_RL = ("perception", "phy", "mobility", "live")
+BELOW_RL = ("perception", "phy", "demand", "mobility", "live")
 """Layers under rl (DESIGN.md, Layout): none of them imports rl."""
 
 
