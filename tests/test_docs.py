@@ -74,3 +74,64 @@ def test_named_repository_paths_exist(page):
             if not _exists(f"docs/figures/{span}"):
                 missing.append(f"docs/figures/{span}")
     assert not missing, f"{page.name} names paths that do not exist: {', '.join(missing)}"
+
+
+# The pages a reader meets first stay a reference, not a log: superseded text moves to
+# docs/history.md (verbatim, under its date) instead of growing these.
+LINE_LIMITS = {"README.md": 200, "docs/benchmarks.md": 200, "docs/results.md": 800}
+FIGURE_NAME = re.compile(r"^[\w*.-]+\.(?:png|csv|txt)$")
+CITATION = re.compile(r"results\.md\)?,\s*\"([^\"]+)\"")
+
+
+@pytest.mark.parametrize("name", sorted(LINE_LIMITS))
+def test_reference_pages_stay_short(name):
+    lines = len((ROOT / name).read_text().splitlines())
+    assert lines <= LINE_LIMITS[name], (
+        f"{name} has {lines} lines, at most {LINE_LIMITS[name]}: move what a newer number "
+        "replaced to docs/history.md"
+    )
+
+
+def test_every_figure_results_names_exists():
+    """Each figure file results.md links or names (`docs/figures/NAME`, or a bare file name in a
+    code span) is in docs/figures; a pattern must match at least one file."""
+    text = (ROOT / "docs" / "results.md").read_text()
+    prose = FENCE.sub("", text)
+    named = {
+        target.removeprefix("figures/")
+        for target in LINK.findall(text)
+        if target.startswith("figures/")
+    }
+    named |= set(re.findall(r"docs/figures/([\w*.-]+)", text))
+    named |= {span.strip() for span in CODE_SPAN.findall(prose) if FIGURE_NAME.match(span.strip())}
+    named = {name.rstrip(".,;:") for name in named}
+    assert len(named) >= 20, f"found only {sorted(named)}: has the page's form changed?"
+    figures = ROOT / "docs" / "figures"
+    missing = sorted(
+        name
+        for name in named
+        if not (any(figures.glob(name)) if "*" in name else (figures / name).is_file())
+    )
+    assert not missing, f"results.md names figures that are not in docs/figures: {missing}"
+
+
+def test_sections_cited_by_name_exist():
+    """Code and docs cite results.md sections by name ("docs/results.md, \"the regime map and
+    the rule that chooses the default\""); each name is (the start of, or in) a heading there."""
+    headings = [
+        " ".join(line.lstrip("#").split()).lower()
+        for line in FENCE.sub("", (ROOT / "docs" / "results.md").read_text()).splitlines()
+        if re.match(r"^#{1,6} ", line)
+    ]
+    sources = [*sorted((ROOT / "racooper_sumo").rglob("*.py")), *PAGES]
+    broken, found = [], 0
+    for source in sources:
+        if source.name in ("results.md", "history.md"):
+            continue  # results.md's own "above"/"below"; history.md quotes the page as it was
+        for cited in CITATION.findall(source.read_text()):
+            found += 1
+            name = " ".join(cited.split()).lower()
+            if not any(name in heading for heading in headings):
+                broken.append(f"{source.relative_to(ROOT)}: {cited!r}")
+    assert found >= 5, f"only {found} citations of results.md found: has their form changed?"
+    assert not broken, "results.md has no heading for: " + "; ".join(broken)
