@@ -36,24 +36,28 @@ NO_RB = -1
 
 
 class AllocationContext(NamedTuple):
-    """What an allocator knows at the start of a decision step (one environment)."""
+    """What an allocator knows at the start of a decision step (one environment). Public API,
+    field by field in docs/allocators.md; plug-ins get its arrays read-only (`rl.plugins`)."""
 
     gain_lin: np.ndarray
-    """alpha_m |h_m^k|^2 at decision time, linear, antenna gains included. Shape [M, K]."""
+    """alpha_m |h_m^k|^2 at decision time: the CSI of the step's first sub-step, linear
+    (received power [W] = transmit power [W] x gain), path loss, shadowing, antenna gains and
+    fading included. Shape [M, K], float."""
     large_scale_gain_db: np.ndarray
-    """alpha_m [dB] (path loss, shadowing, antennas). Shape [M]."""
+    """alpha_m [dB] (path loss, shadowing, antennas; no fading). Shape [M], float."""
     remaining_value: np.ndarray
-    """v_m^t (Eq. 19): value the RSU still expects from link m. Shape [M]."""
+    """v_m^t (Eq. 19): value the RSU still expects from link m, dimensionless: the sum of the
+    gains G_m^t (Eq. 5, each in [0, 1]) of its unsent cells. Shape [M], float."""
     link_mask: np.ndarray
     """True where the link has a CAV behind it (False: padded slot). Shape [M], bool."""
     power_levels_w: np.ndarray
-    """Selectable transmit powers [W]. Shape [P]."""
+    """Selectable transmit powers [W], indexed by `Allocation.power_index`. Shape [P], float."""
     noise_w: float
-    """Noise power per RB [W]."""
+    """Noise power sigma^2 per RB [W]."""
     rb_bandwidth_hz: float
-    """W_B [Hz]."""
+    """W_B = B / K, one RB's bandwidth [Hz]."""
     step_index: int = 0
-    """t - 1: decision steps already taken in this period."""
+    """t - 1: decision steps already taken in this period (0 at the first)."""
     num_steps: int = 1
     """T: decision steps in the period."""
     det_loss_after: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
@@ -71,12 +75,15 @@ class AllocationContext(NamedTuple):
 
 
 class Allocation(NamedTuple):
-    """One decision: RB per link (``NO_RB`` for silent) and an index into the power levels."""
+    """One decision: RB per link (``NO_RB`` for silent) and an index into the power levels.
+    Public API (docs/allocators.md); `rl.plugins.check_allocation` checks one."""
 
     rb_index: np.ndarray
-    """Shape [M], int, in [0, K) or NO_RB."""
+    """The RB each link sends on, in [0, K), or NO_RB (silent: sends nothing, interferes with
+    nobody); links sharing an RB interfere. Shape [M], integer numpy array."""
     power_index: np.ndarray
-    """Shape [M], int, in [0, P)."""
+    """Index into `AllocationContext.power_levels_w`, in [0, P) for every link, silent ones
+    included. Shape [M], integer numpy array."""
 
 
 class Allocator(Protocol):
