@@ -14,7 +14,7 @@ FENCE = re.compile(r"^```.*?^```", re.M | re.S)
 # are made by the commands and are not checked).
 TRACKED = ("docs/", "tests/", "racooper_sumo/", "sumo_scenarios/", "notebooks/")
 FIGURE = re.compile(r"^[\w*]+\.(?:png|csv|txt)$")
-GYM_ID = re.compile(r"^[\w/]+-v\d+$")
+GYM_ID = re.compile(r"^[\w/<>-]+-v\d+$")  # racooper_sumo/RACooper-Paper-v0, -<Name>-v0
 
 
 def github_anchor(heading: str) -> str:

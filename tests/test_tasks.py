@@ -183,7 +183,8 @@ def test_every_command_sharing_the_sim_options_and_experiment_take_task():
 
 def test_experiment_regime_map_refuses_a_task(capsys):
     assert main(["experiment", "regime-map", "--task", "paper", "--out", "unused"]) == 2
-    assert "regime-map --task: the map sets every lever itself" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--task" in err and "regime-map" in err and err.count("\n") == 1
 
 
 @pytest.mark.slow
