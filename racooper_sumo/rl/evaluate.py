@@ -68,13 +68,18 @@ def method_rng(method_seq: np.random.SeedSequence, episode: int, name: str) -> n
 def make_allocators(
     methods: Sequence[str], extra: Mapping[str, Callable[[], Allocator]] | None = None
 ) -> dict[str, Allocator | None]:
-    """Allocators by name (``None`` for a bound); unknown names are refused with the known ones."""
+    """Allocators by name (``None`` for a bound); unknown names are refused with the known ones.
+    ``extra``: more factories by name, the learned methods' and the plug-ins'
+    (`rl.plugins.plugin_factories`: a plug-in's spec is resolved there, not here)."""
     factories: dict[str, Callable[[], Allocator]] = dict(BASELINES)
     factories.update(extra or {})
     known = list(factories) + list(BOUNDS)
     unknown = [m for m in methods if m not in known]
     if unknown:
-        raise ValueError(f"unknown method(s) {', '.join(unknown)}; known: {', '.join(known)}")
+        hint = ""
+        if any(":" in m for m in unknown):
+            hint = "; pass a plug-in's factory in extra (rl.plugins.plugin_factories)"
+        raise ValueError(f"unknown method(s) {', '.join(unknown)}; known: {', '.join(known)}{hint}")
     if not methods:
         raise ValueError(f"no method given; known: {', '.join(known)}")
     return {name: (None if name in BOUNDS else factories[name]()) for name in methods}
