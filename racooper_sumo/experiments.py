@@ -54,6 +54,8 @@ class Point(NamedTuple):
 
     x: float | str
     overrides: dict[str, Any]
+    skips: tuple[str, ...] = ()
+    """Methods this point does not run (too costly there: `crowding.lookahead_affordable`)."""
 
 
 class Experiment(NamedTuple):
@@ -63,6 +65,9 @@ class Experiment(NamedTuple):
     metrics: tuple[str, ...]
     """Columns of the summary plotted against x, one panel each."""
     description: str
+    shares_scenes: bool = False
+    """Points whose overrides differ only in ``channel.bandwidth_hz`` run on one SUMO run per
+    seed (`run_points_on_bandwidths`): the scenes do not depend on the bandwidth."""
 
 
 def _bandwidth(mhz: float) -> dict:
@@ -153,6 +158,28 @@ def experiments(quick: bool = False) -> dict[str, Experiment]:
     }
 
 
+def crowding_experiment(quick: bool = False) -> Experiment:
+    """``experiment crowding``: every method at M link slots x bandwidth x period, the
+    connected share filling the slots (`crowding.points`; ``quick``: its few points). The
+    points of one (M, period) differ only in bandwidth, so they share a SUMO run per seed
+    (``shares_scenes``); ``oracle_lookahead`` runs only where `crowding.lookahead_affordable`."""
+    from racooper_sumo import crowding
+
+    lookahead = ("oracle_lookahead",)
+    return Experiment(
+        "crowding",
+        "link slots M",
+        [
+            Point(p.name, p.overrides(), () if crowding.lookahead_affordable(p) else lookahead)
+            for p in crowding.points(quick)
+        ],
+        ("ap50", "ap70", "sum_rate_mbps"),
+        f"AP at M link slots x bandwidth x period, K = {crowding.NUM_RBS}, penetration "
+        "min(1, 0.15 M/4) (beyond the paper; chooses task crowded)",
+        shares_scenes=True,
+    )
+
+
 def _merge(base: dict, extra: dict) -> dict:
     out = json.loads(json.dumps(base))
     for key, value in extra.items():
@@ -181,21 +208,11 @@ def run_point(
 
     from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.rl.evaluate import run_episodes, run_frames, summarize
-    from racooper_sumo.rl.plugins import parse_method_items, plugin_factories
-    from racooper_sumo.rl.policies import learned_allocators
 
     torch.set_num_threads(1)  # one process per core
-    config = with_overrides(SimConfig(), _merge(overrides, {"seed": seed}))
-    if quick_warmup:
-        warmup = QUICK_WARMUP_SHARE * config.traffic.warmup_s
-        config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+    config = _point_config(overrides, seed, quick_warmup)
     detector = load_detector(None, config.perception, config.features)
-    learned = learned_allocators()
-    learned.update(named_policies(policies or {}, config))
-    specs = parse_method_items(methods, reserved=policies or {})
-    learned.update(plugin_factories(specs))
-    names = [s.name for s in specs]
-    chosen = [m for m in names if m in learned or m not in ("racooper", "flat_ppo")]
+    learned, chosen = _method_factories(methods, policies, config)
     if data is not None:
         from racooper_sumo.recorded import RecordedScenes, split_frames
 
@@ -214,6 +231,64 @@ def run_point(
         return summarize_city(city).to_dict("records")
     result = run_episodes(config, net, chosen, episodes, detector, extra_allocators=learned)
     return summarize(result).to_dict("records")
+
+
+def _point_config(overrides: dict, seed: int, quick_warmup: bool) -> SimConfig:
+    """A point's configuration at ``seed`` (quick: a shorter warm-up)."""
+    config = with_overrides(SimConfig(), _merge(overrides, {"seed": seed}))
+    if quick_warmup:
+        warmup = QUICK_WARMUP_SHARE * config.traffic.warmup_s
+        config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+    return config
+
+
+def _method_factories(
+    methods: Sequence[str], policies: Mapping[str, str] | None, config: SimConfig
+) -> tuple[dict[str, Callable], list[str]]:
+    """The allocator factories beyond the baselines (learned, ``--policy`` files checked
+    against ``config``, plug-ins imported from their specs' text: this may be a worker
+    process) and the names of ``methods`` to run (a learned method without its shipped
+    weights is skipped)."""
+    from racooper_sumo.rl.plugins import parse_method_items, plugin_factories
+    from racooper_sumo.rl.policies import learned_allocators
+
+    learned = learned_allocators()
+    learned.update(named_policies(policies or {}, config))
+    specs = parse_method_items(methods, reserved=policies or {})
+    learned.update(plugin_factories(specs))
+    names = [s.name for s in specs]
+    return learned, [m for m in names if m in learned or m not in ("racooper", "flat_ppo")]
+
+
+def run_points_on_bandwidths(
+    overrides: Sequence[dict],
+    seed: int,
+    episodes: int,
+    methods: Sequence[Sequence[str]],
+    net: str,
+    quick_warmup: bool,
+    policies: Mapping[str, str] | None = None,
+) -> list[list[dict]]:
+    """`run_point` of several live single-RSU points of one seed whose configurations differ
+    only in ``channel.bandwidth_hz``, on one SUMO run (`rl.evaluate.run_episodes_on_bandwidths`),
+    ``methods[i]`` at point i; each point's rows equal those of its own `run_point`."""
+    import torch
+
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.rl.evaluate import run_episodes_on_bandwidths, summarize
+
+    torch.set_num_threads(1)  # one process per core
+    configs = [_point_config(o, seed, quick_warmup) for o in overrides]
+    detector = load_detector(None, configs[0].perception, configs[0].features)
+    learned, chosen = {}, []
+    for config, texts in zip(configs, methods, strict=True):  # each checked at its point
+        factories, names = _method_factories(texts, policies, config)
+        learned.update(factories)
+        chosen.append(names)
+    results = run_episodes_on_bandwidths(
+        configs, net, chosen, episodes, detector, extra_allocators=learned
+    )
+    return [summarize(result).to_dict("records") for result in results]
 
 
 def city_junctions(net: str | Path, rsu_junction: str) -> tuple[str, ...]:
@@ -395,7 +470,7 @@ def _run_points(
     todo, missing = [], []
     for p in experiment.points:
         for s in seeds:
-            left = [m for m in specs if m not in done.get(_key(p.x, s), set())]
+            left = [m for m in specs if m not in done.get(_key(p.x, s), set()) | set(p.skips)]
             if left:
                 todo.append((p, s))
                 missing.append(left)
@@ -420,29 +495,29 @@ def _run_points(
         (p.overrides, s, episodes, [specs[m] for m in left], str(net), quick_warmup, data, policies)
         for (p, s), left in zip(todo, missing, strict=True)
     ]
+    groups = _groups(experiment, args, todo, data)
     if backend == "ray":
         from racooper_sumo.ray_cluster import ensure_ray
 
         ray = ensure_ray(workers, ray_address)
-        remote = ray.remote(num_cpus=1)(run_point)
-        futures = {remote.remote(*a): (p, s) for a, (p, s) in zip(args, todo, strict=True)}
+        remote = ray.remote(num_cpus=1)(_run_group)
+        futures = {remote.remote(g): keys for g, keys in groups}
         pending = list(futures)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            point, seed = futures[ready[0]]
-            record(point, seed, _ray_result(ray, ready[0]))
+            results = _ray_result(ray, ready[0])
+            for (point, seed), rows in zip(futures[ready[0]], results, strict=True):
+                record(point, seed, rows)
     elif ray_address is not None:
         raise ValueError(f"ray_address={ray_address!r} needs backend='ray'")
     elif backend == "local":
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {
-                pool.submit(run_point, *a): (p, s) for a, (p, s) in zip(args, todo, strict=True)
-            }
+            futures = {pool.submit(_run_group, g): keys for g, keys in groups}
             try:
                 for future in as_completed(futures):
-                    point, seed = futures[future]
-                    record(point, seed, future.result())
+                    for (point, seed), rows in zip(futures[future], future.result(), strict=True):
+                        record(point, seed, rows)
             except BaseException:
                 for future in futures:  # a failed point (a bad plug-in) ends the sweep now
                     future.cancel()
@@ -464,6 +539,39 @@ def _ray_result(ray, ref):
         if isinstance(cause, PluginError):
             raise PluginError(cause.where, cause.what) from None
         raise
+
+
+def _groups(
+    experiment: Experiment, args: list[tuple], todo: list[tuple[Point, int]], data
+) -> list[tuple[list[tuple], list[tuple[Point, int]]]]:
+    """The sweep's jobs: each a list of `run_point` argument tuples and their (point, seed).
+    One (point, seed) a job, or, where ``experiment.shares_scenes`` (live single-RSU points),
+    every point of a seed whose overrides differ only in ``channel.bandwidth_hz``."""
+    from racooper_sumo.scenario import names_city
+
+    groups: dict[object, tuple[list[tuple], list[tuple[Point, int]]]] = {}
+    for index, (a, (point, seed)) in enumerate(zip(args, todo, strict=True)):
+        key: object = index
+        traffic = point.overrides.get("traffic", {})
+        city = names_city(str(traffic.get("rsu_junction", "")))
+        if experiment.shares_scenes and data is None and not city:
+            channel = {k: v for k, v in point.overrides.get("channel", {}).items()
+                       if k != "bandwidth_hz"}  # fmt: skip
+            key = (seed, json.dumps({**point.overrides, "channel": channel}, sort_keys=True))
+        group = groups.setdefault(key, ([], []))
+        group[0].append(a)
+        group[1].append((point, seed))
+    return list(groups.values())
+
+
+def _run_group(group: list[tuple]) -> list[list[dict]]:
+    """The rows of each `run_point` argument tuple of ``group`` (`_groups`): one alone, several
+    on one SUMO run (`run_points_on_bandwidths`)."""
+    if len(group) == 1:
+        return [run_point(*group[0])]
+    _, seed, episodes, _, net, quick_warmup, _, policies = group[0]
+    overrides, methods = [a[0] for a in group], [a[3] for a in group]
+    return run_points_on_bandwidths(overrides, seed, episodes, methods, net, quick_warmup, policies)
 
 
 def mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:

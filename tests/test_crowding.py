@@ -131,3 +131,24 @@ def test_points_follow_the_rule_and_name_their_overrides():
     assert [crowding.penetration(m) for m in (4, 8, 16, 40)] == pytest.approx([0.15, 0.3, 0.6, 1])
     with pytest.raises(ValueError, match="M16_3MHz_200ms"):
         crowding.parse_point("sixteen")
+
+
+@pytest.mark.slow
+def test_points_sharing_a_sumo_run_across_bandwidths_equal_their_own_runs(tmp_path):
+    from racooper_sumo.experiments import Experiment, Point, run_sweep
+    from racooper_sumo.scenario import BUNDLED_NET
+
+    grid = [CrowdingPoint(4, b, 200) for b in (1.0, 3.0)]
+    points = [Point(p.name, p.overrides()) for p in grid]
+    runs = {}
+    for shares in (True, False):
+        experiment = Experiment("crowding", "M", points, ("ap50",), "", shares_scenes=shares)
+        path = run_sweep(
+            experiment, tmp_path / str(shares), [600], 2, ["random", "max_value", "rsu_alone"],
+            BUNDLED_NET, workers=1, quick_warmup=True, on_point=lambda _: None,
+        )  # fmt: skip
+        runs[shares] = pd.read_csv(path).sort_values(["x", "method"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(runs[True], runs[False])
+    assert runs[True]["x"].nunique() == 2
+    by_x = runs[True][runs[True]["method"] == "random"].set_index("x")["sum_rate_mbps"]
+    assert by_x["M4_1MHz_200ms"] < by_x["M4_3MHz_200ms"]  # the bandwidth did change the rates

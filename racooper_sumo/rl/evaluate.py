@@ -206,6 +206,62 @@ def run_episodes(
         )
 
 
+def scene_key(config: SimConfig) -> SimConfig:
+    """What a live run's scenes depend on: ``config`` less its channel's bandwidth (SUMO, the
+    CAV slots, the LiDAR and the features do not see it; the channel's random draws do not
+    either, only the rates computed from them)."""
+    import dataclasses
+
+    return dataclasses.replace(config, channel=dataclasses.replace(config.channel, bandwidth_hz=1))
+
+
+def run_episodes_on_bandwidths(
+    configs: Sequence[SimConfig],
+    net_path: str | Path,
+    methods: Sequence[Sequence[str]],
+    episodes: int,
+    detector: BevDetector,
+    extra_allocators: Mapping[str, Callable[[], Allocator]] | None = None,
+    gap_s: float = EPISODE_GAP_S,
+) -> list[RunResult]:
+    """`run_episodes` of each of ``configs`` (methods ``methods[i]`` for ``configs[i]``), which
+    differ only in ``channel.bandwidth_hz`` (`scene_key`), on one SUMO run: the ``episodes``
+    scenes are perceived once and kept, then each configuration runs them with its own channel
+    from the seed's channel stream. Each result equals `run_episodes` of that configuration
+    alone, draw for draw."""
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes} must be >= 1")
+    if len(configs) != len(methods) or not configs:
+        raise ValueError(f"expected one method list per configuration, got {len(methods)}")
+    first = configs[0]
+    if any(scene_key(config) != scene_key(first) for config in configs):
+        raise ValueError("run_episodes_on_bandwidths: the configurations differ beyond bandwidth")
+    allocators = [make_allocators(names, extra_allocators) for names in methods]
+    streams = _streams(first.seed)
+    with LiveScenes(
+        first, net_path, detector, sumo_seed_of(streams.sumo), np.random.default_rng(streams.lidar)
+    ) as scenes:
+        perceived = [scenes.next(gap_s if episode else 0.0) for episode in range(episodes)]
+        results = []
+        for config, chosen in zip(configs, allocators, strict=True):
+            channel = V2IChannel(
+                config.channel, config.timing.substep_s, np.random.default_rng(streams.channel)
+            )
+
+            def live_periods(channel: V2IChannel = channel) -> Iterator[PeriodScene]:
+                for episode, scene in enumerate(perceived):
+                    scenes.begin_period(channel, scene)
+                    columns = scene_columns(episode, scene)
+                    yield PeriodScene(scene.mask, scene.encoded, scene.gt_boxes, columns)
+
+            results.append(
+                _evaluate(
+                    config, detector, chosen, channel, streams.method, live_periods(), None, None
+                )
+            )
+    return results
+
+
 def run_frames(
     config: SimConfig,
     scenes: RecordedScenes,
