@@ -131,4 +131,3 @@ class CityCentralEnv(gym.Env):
 
     def close(self) -> None:
         self.city.close()
-

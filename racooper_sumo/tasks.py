@@ -25,6 +25,7 @@ file on top (`Task.config`); the command line's own options go last.
 
 from __future__ import annotations
 
+import copy
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -121,15 +122,12 @@ class Task:
 def merge_overrides(base: dict, top: dict) -> dict:
     """Nested overrides ``top`` applied over ``base`` (tables merged key by key, values of
     ``top`` winning); neither input is changed."""
-    merged = {key: (merge_overrides(value, {}) if isinstance(value, dict) else value)
-              for key, value in base.items()}  # fmt: skip
+    merged = copy.deepcopy(base)
     for key, value in top.items():
         if isinstance(value, dict) and isinstance(merged.get(key), dict):
             merged[key] = merge_overrides(merged[key], value)
-        elif isinstance(value, dict):
-            merged[key] = merge_overrides(value, {})
         else:
-            merged[key] = value
+            merged[key] = copy.deepcopy(value)
     return merged
 
 
@@ -144,12 +142,10 @@ def _task_folder():
 
 def task_names() -> tuple[str, ...]:
     """The shipped tasks, ``default`` first, then by name."""
-    names = sorted(
-        entry.name[: -len(TASK_SUFFIX)]
-        for entry in _task_folder().iterdir()
-        if entry.name.endswith(TASK_SUFFIX) and NAME_PATTERN.fullmatch(entry.name[: -5])
-    )
-    return tuple(sorted(names, key=lambda n: (n != DEFAULT_TASK, n)))
+    stems = (entry.name.removesuffix(TASK_SUFFIX) for entry in _task_folder().iterdir()
+             if entry.name.endswith(TASK_SUFFIX))  # fmt: skip
+    names = [stem for stem in stems if NAME_PATTERN.fullmatch(stem)]
+    return tuple(sorted(names, key=lambda name: (name != DEFAULT_TASK, name)))
 
 
 def load_task(name: str) -> Task:
@@ -257,9 +253,13 @@ def _table(data: dict, key: str, where: str, required: bool = False) -> dict[str
     return data[key]
 
 
-def _string(table: dict, key: str, where: str, **default: Any) -> Any:
-    if key not in table:
-        return default["default"]
+_REQUIRED = object()
+
+
+def _string(table: dict, key: str, where: str, default: Any = _REQUIRED) -> Any:
+    """``table[key]``, a non-empty string (``notes`` may be empty), or ``default`` when absent."""
+    if key not in table and default is not _REQUIRED:
+        return default
     value = table[key]
     if not isinstance(value, str) or (key != "notes" and not value.strip()):
         raise ConfigError(f"{where}: task.{key}={value!r} must be a non-empty string")

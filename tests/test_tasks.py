@@ -95,8 +95,10 @@ def test_the_shipped_learned_policies_fit_every_task_that_lists_them():
             "[protocol]\nseeds = 0\n",
             "protocol.seeds=0 must be a whole number >= 1",
         ),
-        ("[task]\ndescription = 'x'\nnet = 'nowhere.net.xml'\nreference_methods = ['random']\n",
-         "task.net='nowhere.net.xml': not found"),  # fmt: skip
+        (
+            "[task]\ndescription = 'x'\nnet = 'nowhere.net.xml'\nreference_methods = ['random']\n",
+            "task.net='nowhere.net.xml': not found",
+        ),
         ("[task]\ndescription = 'x'\nreference_methods = ['random']\n", "task.net: missing"),
         ("[tasks]\n", "tasks: unknown key; known: task, protocol, config"),
     ],
