@@ -10,8 +10,9 @@ reward, another network, a resumed run, another env process) reads the file inst
 - the frame's input, the packed occupancy of the RSU and each CAV slot and which slots are
   present (`perception.detector.FrameSample`), so the frames' mask and the recording's
   content are in the key, not the recording's name or the frame's index;
-- the detector's weights and configuration (its own perception and feature settings, and
-  `config.perception`, whose sparse-confidence threshold the heads' start reads);
+- the detector's weights and configuration (its own perception and feature settings,
+  `config.perception`, whose sparse-confidence threshold the heads' start reads, and
+  `config.features`, whose Q = bits_per_value quantises the CAVs' stored values);
 - the source of the code that computes it (`perception`, `rl.period`, `config`) and torch's
   version, so an edited encoder or another build never reads an older file.
 
@@ -62,6 +63,7 @@ class EncodingStore:
             f"torch {torch.__version__}",
             code_digest(),
             repr(config.perception),
+            repr(config.features),  # Q: the CAVs' values are stored as received
             repr(detector.perception),
             repr(detector.features),
         ):

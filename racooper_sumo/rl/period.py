@@ -129,7 +129,9 @@ class SparseEncoding(NamedTuple):
     cav_mask: torch.Tensor
     """[1, M], bool."""
     cav_values: torch.Tensor
-    """F_m at ``cav_confidence[0].nonzero()`` (CAV, row, column order). [N, C]."""
+    """F_m as the RSU receives it (`quantise` at ``config.features.bits_per_value``, each
+    map's channel scaled by its whole map as `start` does) at ``cav_confidence[0].nonzero()``
+    (CAV, row, column order). [N, C]."""
     rsu_values: torch.Tensor
     """F_0 at the cells where any CAV's sparse confidence is positive (row-major). [U, C]."""
 
@@ -143,7 +145,11 @@ class SparseEncoding(NamedTuple):
             cav_confidence=maps.cav_confidence,
             heads=heads.start_of(maps.rsu_reduced, (confidence > 0).any(dim=0)),
             cav_mask=encoded.cav_mask.clone(),
-            cav_values=encoded.cav_features[0, cav, :, row, col].clone(),
+            # Quantised here, over each whole map: Q = 8's scale is the map's channel maximum,
+            # which the sendable cells alone do not hold.
+            cav_values=quantise(encoded.cav_features, config.features.bits_per_value)[
+                0, cav, :, row, col
+            ].clone(),
             rsu_values=encoded.rsu_features[0, :, union_row, union_col].t().contiguous(),
         )
 
@@ -278,7 +284,6 @@ class CollaborativePeriods:
             )
         cav_mask = torch.cat([frame.cav_mask for frame in frames])
         self._set_links(env_ids, channels, cav_mask, gt_boxes)
-        bits = self.config.features.bits_per_value
         for env, frame in zip(env_ids, frames, strict=True):
             written = self._written[env]
             if written is None:
@@ -289,10 +294,7 @@ class CollaborativePeriods:
                 self.cav_features[env, cav, row, col] = 0.0
                 self.fused_cells[env, union_row, union_col] = 0.0
             cav, row, col, union_row, union_col = self._written[env] = frame.cells()
-            self.cav_features[env, cav, row, col] = frame.cav_values
-            if bits != 32:  # per map and channel: needs the whole map's max
-                whole = self.cav_features[env].permute(0, 3, 1, 2)
-                self.cav_features[env] = quantise(whole, bits).permute(0, 2, 3, 1)
+            self.cav_features[env, cav, row, col] = frame.cav_values  # quantised (`of`)
             self.fused_cells[env, union_row, union_col] = frame.rsu_values
         confidence = torch.cat([frame.cav_confidence for frame in frames])
         self._load_maps(env_ids, confidence, starts=[frame.heads for frame in frames])
