@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from racooper_sumo.ranges import MAX_CHANNEL_BANDWIDTH_HZ
+
 
 class ConfigError(ValueError):
     """A configuration value or file is invalid; the message names the field and the fix."""
@@ -204,6 +206,13 @@ class ChannelConfig:
         _require(
             self.bandwidth_hz > 0,
             f"channel.bandwidth_hz={self.bandwidth_hz} must be > 0 (e.g. 3e6 for 3 MHz)",
+        )
+        _require(  # a band as wide as its carrier: no radio model describes it
+            self.bandwidth_hz < self.carrier_hz,
+            f"channel.bandwidth_hz={self.bandwidth_hz:g} ({self.bandwidth_hz / 1e6:g} MHz) must "
+            f"be below the carrier, channel.carrier_hz={self.carrier_hz:g}: a band as wide as "
+            "its carrier is no radio channel; V2X channels at 5.9 GHz are up to "
+            f"{MAX_CHANNEL_BANDWIDTH_HZ / 1e6:g} MHz (racooper_sumo.ranges)",
         )
         _require(self.rsu_height_m > 0, f"channel.rsu_height_m={self.rsu_height_m} must be > 0")
         _require(

@@ -20,6 +20,12 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        from racooper_sumo.cli.options import track_given
+
+        track_given(self)  # which options were given: `options.refuse_unread`
+
     def error(self, message: str) -> None:  # one line, not argparse's usage block
         raise UsageError(f"{message} (see {self.prog} --help)")
 
@@ -70,7 +76,11 @@ def task_of(args: argparse.Namespace) -> Task | None:
     return None if name is None else load_task(name)
 
 
-def add_sim_arguments(parser: argparse.ArgumentParser, many_rsus: bool = False) -> None:
+def add_sim_arguments(
+    parser: argparse.ArgumentParser, many_rsus: bool = False, channel: bool = True
+) -> None:
+    """The simulation's options; ``channel``: also ``--bandwidth-mhz`` and ``--fading`` (not
+    for a command that draws no channel)."""
     parser.add_argument(
         "--net",
         type=Path,
@@ -89,15 +99,17 @@ def add_sim_arguments(parser: argparse.ArgumentParser, many_rsus: bool = False) 
         type=finite_float,
         help="maximum vehicle speed [km/h], > 0 (Table I: up to 25; default 25)",
     )
-    parser.add_argument(
-        "--bandwidth-mhz", type=finite_float, help="total bandwidth B [MHz] (default 3)"
-    )
+    if channel:
+        parser.add_argument(
+            "--bandwidth-mhz", type=finite_float, help="total bandwidth B [MHz] (default 3)"
+        )
     parser.add_argument(
         "--period-ms", type=positive_int, help="perception period [ms] (default 200)"
     )
-    parser.add_argument(
-        "--fading", choices=("doppler", "iid"), help="small-scale fading model (default doppler)"
-    )
+    if channel:
+        parser.add_argument(
+            "--fading", choices=("doppler", "iid"), help="small-scale fading (default doppler)"
+        )
     parser.add_argument(
         "--seed", type=whole_number, help="seed of every random stream, >= 0 (default 0)"
     )
@@ -127,9 +139,9 @@ def sim_config(args: argparse.Namespace) -> SimConfig:
         overrides.setdefault("traffic", {})["density_veh_per_h"] = args.density
     if args.speed is not None:
         overrides.setdefault("traffic", {})["max_speed_kmh"] = args.speed
-    if args.bandwidth_mhz is not None:
+    if getattr(args, "bandwidth_mhz", None) is not None:
         overrides.setdefault("channel", {})["bandwidth_hz"] = args.bandwidth_mhz * 1e6
-    if args.fading is not None:
+    if getattr(args, "fading", None) is not None:
         overrides.setdefault("channel", {})["fading_mode"] = args.fading
     if args.period_ms is not None:
         overrides.setdefault("timing", {})["period_ms"] = args.period_ms
@@ -139,7 +151,11 @@ def sim_config(args: argparse.Namespace) -> SimConfig:
         overrides.setdefault("traffic", {})["rsu_junction"] = args.rsu_junction
     if getattr(args, "reward", None) is not None:
         overrides.setdefault("reward", {})["kind"] = args.reward
-    return with_overrides(config, overrides)
+    config = with_overrides(config, overrides)
+    from racooper_sumo.cli.checks import warn_ranges
+
+    warn_ranges([config], args)  # one line a value beyond its model's range
+    return config
 
 
 def check_net(path: Path, rsu_junction: str | None = None) -> None:

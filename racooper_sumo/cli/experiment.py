@@ -18,18 +18,78 @@ from racooper_sumo.cli.arguments import (
     task_of,
     whole_number,
 )
+from racooper_sumo.cli.options import Reads, reads, refuse_unread
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import with_overrides
-from racooper_sumo.protocol import MAP_SEEDS
+from racooper_sumo.protocol import CROWDING_SEEDS, MAP_SEEDS
 from racooper_sumo.tasks import DEFAULT_TASK, Task, load_task
 
 CITY_SWEEPS = ("ap", "bandwidth", "period", "density", "speed", "fading", "low_bandwidth")
 """The sweeps that run a city (``--rsu-junction all`` or a list) on its live SUMO run."""
 
+SWEEP_OPTIONS = (
+    "config task net rsu_junction quick seeds episodes methods x policy reference first_seed "
+    "workers backend ray_address out"
+)
+"""What every sweep of `experiments.experiments` reads (``--data`` and its split options too
+where it can run on recorded frames, `experiments.DATA_EXPERIMENTS`)."""
+
+EXPERIMENT_READS = {
+    "convergence": reads(
+        "experiment convergence", "log_dir out", "it plots earlier training runs' logs",
+        refused="weights",
+    ),
+    "report": reads(
+        "experiment report", "out", "it prints the tables earlier experiments wrote to --out",
+        refused="weights",
+    ),
+    "regime": reads(
+        "experiment regime",
+        "config task net rsu_junction weights quick seeds episodes workers out",
+        "it measures the delivery regime with its own methods on seeds 0 .. --seeds - 1",
+        refused="data first_seed",
+    ),
+    "regime-map": reads(
+        "experiment regime-map",
+        "net weights first_seed quick seeds episodes workers out",
+        "it maps every scene lever, rate model and bandwidth itself, with its own methods",
+        refused="data config task",
+    ),
+    "case_study": reads(
+        "experiment case_study",
+        "config task net rsu_junction quick methods policy out",
+        "it plays one period, at the configuration's seed",
+        refused="weights data",
+    ),
+    "all": reads(
+        "experiment all",
+        "config task net rsu_junction quick seeds episodes methods policy reference first_seed "
+        "workers backend ray_address out",
+        "it runs case_study and every sweep on all of its points",
+        refused="weights data",
+    ),
+}  # fmt: skip
+"""The options each experiment other than a sweep reads (`experiment_reads`)."""
+
+
+def experiment_reads(name: str) -> Reads:
+    """The options ``experiment name`` reads (`cli.options`): its own, or a sweep's."""
+    from racooper_sumo.experiments import DATA_EXPERIMENTS
+
+    if name in EXPERIMENT_READS:
+        return EXPERIMENT_READS[name]
+    if name in DATA_EXPERIMENTS:
+        return reads(f"experiment {name}", SWEEP_OPTIONS + " data split val_frames test_frames",
+                     refused="weights")  # fmt: skip
+    return reads(f"experiment {name}", SWEEP_OPTIONS, refused="weights data")
+
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
+    from racooper_sumo.experiments import experiments
     from racooper_sumo.scenario import names_city
 
+    family = [experiment_reads(name) for name in (*EXPERIMENT_READS, *experiments())]
+    refuse_unread(args, experiment_reads(args.name), family)
     _apply_task(args)
     spec = args.rsu_junction
     if names_city(spec):
@@ -56,6 +116,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     from racooper_sumo.io import write_csv_atomic
 
     out = args.out
+    if args.methods is None:  # each experiment's own default
+        args.methods = _default_methods(args.name)
     resolve_data_arguments(args)
     data = _experiment_data(args)
     if args.name in ("convergence", "report") and args.weights is not None:
@@ -75,6 +137,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
         return _experiment_regime(args, out)
     if args.name == "regime-map":
         return _experiment_regime_map(args, out)
+    if args.name == "crowding":
+        return _experiment_crowding(args, out)
     from racooper_sumo.rl.plugins import parse_methods
 
     policies = _named_policies(args.policy or [])
@@ -96,6 +160,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
             "(experiment regime takes it)"
         )
+    _check_points(args, base, methods)
     if args.name in ("case_study", "all"):
         config = _task(args).config(args.config)
         if args.rsu_junction:
@@ -154,6 +219,35 @@ def _run_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_points(args: argparse.Namespace, base: dict, methods: list[str]) -> None:
+    """Every point's configuration warned about where beyond its models' ranges, and refused
+    where the workers' periods cannot fit this machine's memory, before any point runs."""
+    from racooper_sumo import experiments as ex
+    from racooper_sumo import memory
+    from racooper_sumo.cli.arguments import check_net_rsus
+    from racooper_sumo.cli.checks import check_memory, warn_ranges
+    from racooper_sumo.config import SimConfig
+    from racooper_sumo.scenario import names_city
+
+    available = ex.experiments(args.quick)
+    names = {"case_study": [], "all": list(available)}.get(args.name, [args.name])
+    start = with_overrides(SimConfig(), base)
+    configs = [start] + [
+        with_overrides(start, point.overrides)
+        for name in names
+        for point in _chosen_points(available[name], args.x).points
+    ]
+    warn_ranges(configs, args)
+    rsus = len(check_net_rsus(args.net, args.rsu_junction)) if names_city(args.rsu_junction) else 1
+    envs, workers = memory.period_envs(methods) * rsus, args.workers
+    what = f"experiment {args.name} ({workers} workers of {envs} period envs)"
+    for config in configs:
+        check_memory(
+            config, what, envs=envs * workers, frames=rsus * workers, processes=workers,
+            oracle=memory.runs_oracle(methods),
+        )  # fmt: skip
+
+
 def _chosen_points(experiment, chosen: str | None):
     """``experiment`` with only the points whose x is in ``--x A,B`` (all without it)."""
     if chosen is None:
@@ -207,6 +301,86 @@ def _named_policies(items: list[str]) -> dict[str, str]:
     return policies
 
 
+SWEEP_METHODS = (
+    "racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,all_features"
+)
+"""The sweeps' default ``--methods``."""
+
+CROWDING_EPISODES = 10
+"""Live periods a seed of ``experiment crowding`` (docs/results.md, the rule of task crowded)."""
+
+
+def _default_methods(name: str) -> str:
+    """``--methods`` where it is not given: the crowding sweep's own (every baseline, both
+    yardsticks and both bounds), else `SWEEP_METHODS`."""
+    from racooper_sumo import crowding
+
+    return ",".join(crowding.METHODS) if name == "crowding" else SWEEP_METHODS
+
+
+def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
+    """`experiment crowding`: every method at M link slots x bandwidth x period on the
+    crowding seeds (`protocol.CROWDING_SEEDS`, `CROWDING_EPISODES` periods each); each point's
+    lead of the yardstick over the best heuristic, and the point the committed rule chooses
+    for task crowded (`crowding.choose`)."""
+    import pandas as pd
+
+    from racooper_sumo import crowding
+    from racooper_sumo import experiments as ex
+    from racooper_sumo.io import write_csv_atomic, write_text_atomic
+
+    if args.data is not None:
+        raise UsageError(
+            "experiment crowding --data: the sweep sets the live traffic's connected share at "
+            "each M; drop --data"
+        )
+    if args.reference is not None:
+        raise UsageError(
+            f"experiment crowding --reference {args.reference}: its paired table subtracts "
+            "each point's best heuristic, the rule's reference; drop --reference"
+        )
+    policies = _named_policies(args.policy or [])
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    methods += [name for name in policies if name not in methods]
+    experiment = _chosen_points(ex.crowding_experiment(args.quick), args.x)
+    if args.rsu_junction:
+        experiment = experiment._replace(
+            points=[
+                point._replace(overrides=_with_rsu_junction(point.overrides, args.rsu_junction))
+                for point in experiment.points
+            ]
+        )
+    first = CROWDING_SEEDS[0] if args.first_seed is None else args.first_seed
+    count = args.seeds or (1 if args.quick else len(CROWDING_SEEDS))
+    path = ex.run_sweep(
+        experiment,
+        out,
+        list(range(first, first + count)),
+        args.episodes or (2 if args.quick else CROWDING_EPISODES),
+        methods,
+        args.net,
+        workers=args.workers,
+        backend=backend_of(args),
+        quick_warmup=args.quick,
+        on_point=lambda line: print(line, flush=True),
+        policies=policies,
+        base_overrides=_task(args).base_overrides(args.config),
+        ray_address=args.ray_address,
+    )
+    frame = pd.read_csv(path)
+    write_csv_atomic(ex.confidence_table(path), out / "crowding_summary.csv")
+    write_csv_atomic(crowding.paired_against_best(frame), out / "crowding_paired.csv")
+    leads = crowding.leads(frame)
+    write_csv_atomic(leads, out / "crowding_leads.csv")
+    png = crowding.plot(frame, out / "crowding.png")
+    lines = crowding.summary_lines(leads)
+    summary = write_text_atomic("\n".join(lines) + "\n", out / "crowding_choice.txt")
+    print("\n".join(lines))
+    print(f"wrote {path}, crowding_summary.csv, crowding_paired.csv, crowding_leads.csv, {png}, "
+          f"{summary}")  # fmt: skip
+    return 0
+
+
 def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     """`experiment regime`: the delivery regime's tables (CSV), figure (PNG) and summary."""
     from racooper_sumo import experiments as ex
@@ -232,6 +406,7 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     if args.quick:
         warmup = ex.QUICK_WARMUP_SHARE * config.traffic.warmup_s
         config = with_overrides(config, {"traffic": {"warmup_s": warmup}})
+    _check_regime(args, config)
     tables = regime.run_regime(config, args.net, args.weights, seeds, episodes, args.workers)
     for name, table in tables.items():
         write_csv_atomic(table, out / f"regime_{name}.csv")
@@ -241,6 +416,20 @@ def _experiment_regime(args: argparse.Namespace, out: Path) -> int:
     print("\n".join(lines))
     print(f"wrote {png}, {summary} and regime_*.csv in {out}")
     return 0
+
+
+def _check_regime(args: argparse.Namespace, config) -> None:
+    """`experiment regime`'s configuration: its ranges warned about, its memory checked."""
+    from racooper_sumo import memory
+    from racooper_sumo.cli.checks import check_memory, warn_ranges
+    from racooper_sumo.regime import REGIME_METHODS
+
+    warn_ranges([config], args)
+    envs = memory.period_envs(REGIME_METHODS)
+    check_memory(
+        config, f"experiment regime ({args.workers} workers of {envs} period envs)",
+        envs=envs * args.workers, frames=args.workers, processes=args.workers, oracle=True,
+    )  # fmt: skip
 
 
 def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
@@ -340,6 +529,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
             "low_bandwidth",
             "regime",
             "regime-map",
+            "crowding",
             "all",
             "report",
         ),
@@ -367,8 +557,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     )
     experiment.add_argument(
         "--methods",
-        default="racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,"
-        "all_features",
+        default=None,  # each experiment's own: _default_methods
         help="methods: built-in names (those without trained weights are skipped) and plug-in "
         "allocators, module:attr, path/to/file.py:attr or an entry point's name, each optionally "
         "ALIAS=SPEC (docs/allocators.md)",

@@ -6,11 +6,27 @@ import argparse
 from pathlib import Path
 
 from racooper_sumo.cli.arguments import finite_float, load_split, positive_int, whole_number
+from racooper_sumo.cli.options import reads, refuse_unread
 from racooper_sumo.cli.output import check_output_file
 from racooper_sumo.config import load_config
 
+PERCEPTION_READS = (
+    reads(
+        "perception train",
+        "data config val_frames test_frames epochs batch_size lr out resume init",
+    ),
+    reads("perception eval", "data config val_frames test_frames weights"),
+)
+"""The options `perception train` and `perception eval` read (`cli.options`)."""
+
 
 def _cmd_perception_train(args: argparse.Namespace) -> int:
+    refuse_unread(args, PERCEPTION_READS[0], PERCEPTION_READS)
+    if args.resume and args.init is not None:
+        raise ValueError(
+            f"--init {args.init} with --resume: a resumed run continues its own weights; drop "
+            "--init (it starts a new run from those weights)"
+        )
     config = load_config(args.config)
     out = args.out or Path("runs/detector/detector.pt")
     check_output_file(out, "--out")
@@ -58,6 +74,7 @@ def _cmd_perception_train(args: argparse.Namespace) -> int:
 def _cmd_perception_eval(args: argparse.Namespace) -> int:
     from racooper_sumo.perception.detector import evaluate_bounds, load_detector
 
+    refuse_unread(args, PERCEPTION_READS[1], PERCEPTION_READS)
     config = load_config(args.config)
     dataset, split, load_samples = load_split(args, config)
     model = load_detector(args.weights, config.perception, config.features)

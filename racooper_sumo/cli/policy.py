@@ -11,13 +11,28 @@ from racooper_sumo.cli.arguments import (
     resolve_data_arguments,
     whole_number,
 )
+from racooper_sumo.cli.options import reads, refuse_unread
 from racooper_sumo.cli.output import check_output_file
 from racooper_sumo.config import load_config, with_overrides
 from racooper_sumo.scenario import BUNDLED_NET
 
+POLICY_READS = (
+    reads(
+        "policy inspect",
+        "policy states config weights seed out data",
+        refused="split val_frames test_frames",
+    ),
+    reads(
+        "policy inspect --data",
+        "policy states config weights seed out data split val_frames test_frames",
+    ),
+)
+"""The options `policy inspect` reads live and on ``--data`` (`cli.options`)."""
+
 
 def _cmd_policy_inspect(args: argparse.Namespace) -> int:
     """``policy inspect``: what an HPPO policy does with the states it visits itself."""
+    refuse_unread(args, POLICY_READS[args.data is not None], POLICY_READS)
     config = load_config(args.config)
     if args.seed is not None:
         config = with_overrides(config, {"seed": args.seed})

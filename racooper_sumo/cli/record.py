@@ -13,7 +13,19 @@ from racooper_sumo.cli.arguments import (
     positive_int,
     sim_config,
 )
+from racooper_sumo.cli.checks import check_memory
+from racooper_sumo.cli.options import reads, refuse_unread
 from racooper_sumo.cli.output import OutputFolder
+
+RECORD_READS = (
+    reads(
+        "record",
+        "net task config density speed period_ms seed rsu_junction frames out scene_frames points",
+        "a recording holds LiDAR frames and traffic; the channel is drawn when it is played, "
+        "by run --data or train --data",
+    ),
+)
+"""The options `record` reads (`cli.options`): not the channel's."""
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
@@ -22,12 +34,16 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from racooper_sumo.perception.recording import record
     from racooper_sumo.scenario import names_city
 
+    refuse_unread(args, RECORD_READS[0], RECORD_READS)
     config = sim_config(args)
     junctions: tuple[str, ...] = ()
     if names_city(config.traffic.rsu_junction):
         junctions = check_net_rsus(args.net, config.traffic.rsu_junction)
     else:
         check_net(args.net, config.traffic.rsu_junction)
+    rsus = max(1, len(junctions))
+    what = f"record ({rsus} RSUs)" if rsus > 1 else "record"
+    check_memory(config, what, envs=0, frames=rsus, encode=False)
     OutputFolder(args.out, lock=False).probe()
     if args.out.is_dir() and any(args.out.iterdir()):
         raise ValueError(f"--out {args.out}: exists and is not empty; pass a new folder")
@@ -61,7 +77,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     record = commands.add_parser(
         "record", help="record SUMO periods with synthetic LiDAR in the V2X-Sim 2.0 layout"
     )
-    add_sim_arguments(record, many_rsus=True)
+    add_sim_arguments(record, many_rsus=True, channel=False)
     record.add_argument(
         "--frames",
         type=positive_int,

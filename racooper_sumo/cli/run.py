@@ -17,6 +17,7 @@ from racooper_sumo.cli.arguments import (
     sim_config,
     task_of,
 )
+from racooper_sumo.cli.options import reads, refuse_unread
 from racooper_sumo.cli.output import OutputFolder
 from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.phy.link import describe as describe_link
@@ -54,7 +55,45 @@ def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[
     return learned.factories
 
 
+RUN_READS = (
+    reads(
+        "run",
+        "net task config density speed bandwidth_mhz period_ms fading seed rsu_junction "
+        "episodes methods policy gap_s flat_policy weights out data",
+        refused="split val_frames test_frames",
+    ),
+    reads(
+        "run --data",
+        "task config bandwidth_mhz period_ms fading seed episodes methods policy flat_policy "
+        "weights out data split val_frames test_frames",
+        "every frame is one period, with the recording's own traffic and RSU",
+        refused="density speed",
+    ),
+)
+"""The options `run` reads live and on ``--data`` (`cli.options`)."""
+
+DEFAULT_PERIOD_METHODS = ("random", "max_rate", "max_features", "racooper", "flat_ppo")
+"""The allocating methods of `run` without ``--methods`` (at most), for its memory estimate."""
+
+
+def _check_run_memory(args: argparse.Namespace, config: SimConfig, rsus: int) -> None:
+    """Refuse a run whose periods cannot fit this machine's memory, before SUMO starts."""
+    from racooper_sumo import memory
+    from racooper_sumo.cli.checks import check_memory
+
+    names = DEFAULT_PERIOD_METHODS
+    if args.methods is not None:
+        names = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    envs = memory.period_envs(names)
+    where = f" at each of {rsus} RSUs" if rsus > 1 else ""
+    check_memory(
+        config, f"run ({envs} allocating methods{where})", envs=envs * rsus, frames=rsus,
+        oracle=memory.runs_oracle(names),
+    )  # fmt: skip
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    refuse_unread(args, RUN_READS[args.data is not None], RUN_READS)
     config = sim_config(args)
     task = task_of(args)
     if args.policy is None and task is not None:
@@ -69,6 +108,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         gap_s = _whole_sumo_steps(args.gap_s, config)
     else:
         frames = _data_frames(args, config)
+    _check_run_memory(args, config, len(junction_ids) or 1)
     methods, plugins = None, {}
     if args.methods is not None:
         from racooper_sumo.rl.plugins import parse_methods, plugin_factories

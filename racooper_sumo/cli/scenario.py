@@ -6,13 +6,27 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from racooper_sumo.cli.arguments import add_rsu_junction, check_net
+from racooper_sumo.cli.arguments import UsageError, add_rsu_junction, check_net
+from racooper_sumo.cli.options import given, reads, refuse_unread
 from racooper_sumo.cli.output import check_output_file
 from racooper_sumo.scenario import BUNDLED_NET
+
+SCENARIO_READS = (
+    reads("scenario info", "net rsu_junction"),
+    reads("scenario build", "sources out"),
+    reads(
+        "scenario handovers",
+        "net task config density speed period_ms seed rsu_junction speeds seeds minutes out",
+        "it runs SUMO and the RSUs' association alone, with no channel draws",
+    ),
+)
+"""The options each `scenario` subcommand reads (`cli.options`)."""
 
 
 def _cmd_scenario_info(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import load_scenario
+
+    refuse_unread(args, SCENARIO_READS[0], SCENARIO_READS)
 
     check_net(args.net)
     info = load_scenario(args.net, rsu_junction=args.rsu_junction)
@@ -45,6 +59,7 @@ def _cmd_scenario_info(args: argparse.Namespace) -> int:
 def _cmd_scenario_build(args: argparse.Namespace) -> int:
     from racooper_sumo.scenario import build_net
 
+    refuse_unread(args, SCENARIO_READS[1], SCENARIO_READS)
     out = args.out or Path("build") / f"{args.sources.resolve().name}.net.xml"
     check_output_file(out, "--out")
     out = build_net(args.sources, out)
@@ -60,6 +75,13 @@ def _cmd_scenario_handovers(args: argparse.Namespace) -> int:
     from racooper_sumo.config import with_overrides
     from racooper_sumo.io import write_csv_atomic
 
+    refuse_unread(args, SCENARIO_READS[2], SCENARIO_READS)
+    for one, many in (("speed", "speeds"), ("seed", "seeds")):  # --speed: the one --speeds
+        if getattr(args, one) is not None and getattr(args, many) is not None:
+            raise UsageError(
+                f"{given(args).get(one, '--' + one)} with --{many}: the runs take --{many}; "
+                f"drop --{one} (or add it to --{many})"
+            )
     config = sim_config(args)
     spec = config.traffic.rsu_junction or "all"
     rsus = check_net_rsus(args.net, spec)
@@ -145,7 +167,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "handovers",
         help="handovers per minute of a city of RSUs against speed (SUMO and association alone)",
     )
-    add_sim_arguments(handovers, many_rsus=True)
+    add_sim_arguments(handovers, many_rsus=True, channel=False)
     handovers.add_argument(
         "--speeds", help="maximum speeds [km/h], a comma list (default --speed, else 10,25,40)"
     )

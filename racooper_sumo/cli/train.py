@@ -14,6 +14,8 @@ from racooper_sumo.cli.arguments import (
     sim_config,
     whole_number,
 )
+from racooper_sumo.cli.checks import check_memory
+from racooper_sumo.cli.options import Reads, reads, refuse_unread
 from racooper_sumo.cli.output import check_output_file
 from racooper_sumo.config import REWARD_KINDS
 
@@ -47,6 +49,46 @@ def _hppo_config(args: argparse.Namespace, seed: int):
     return hppo_preset(args.preset, **values)
 
 
+TRAIN_OPTIONS = "task config bandwidth_mhz period_ms fading seed episodes threads algo out log_dir"
+"""What every mode of `train` reads."""
+
+TRAIN_READS = (
+    reads(
+        "train --data",
+        TRAIN_OPTIONS + " data envs env_workers encodings val_every val_frames test_frames "
+        "resume weights entropy_coef reward preset hppo",
+        "a recording brings its own traffic and RSU",
+        refused="cities backend ray_address",
+    ),
+    reads(
+        "train --data --algo flat_ppo",
+        TRAIN_OPTIONS + " data envs val_frames test_frames weights entropy_coef reward",
+        "flat PPO (Stable-Baselines3) takes no validation, encodings or HPPO settings; the "
+        "recording brings its traffic and RSU",
+        refused="env_workers resume cities backend ray_address",
+    ),
+    reads(
+        "train --rsu-junction all",
+        TRAIN_OPTIONS + " net density speed rsu_junction val_periods cities backend "
+        "ray_address val_every resume weights entropy_coef reward preset hppo",
+        "a city steps one env per RSU and validates on its city periods, --val-periods",
+        refused="data env_workers",
+    ),
+)
+"""The options `train` reads on a recording (HPPO, flat PPO) and live on a city."""
+
+
+def _train_mode(args: argparse.Namespace, config) -> Reads | None:
+    """The `TRAIN_READS` of this command line; None for neither a recording nor a city."""
+    from racooper_sumo.scenario import names_city
+
+    if names_city(config.traffic.rsu_junction):
+        return TRAIN_READS[2]
+    if args.data is None:
+        return None
+    return TRAIN_READS[1 if args.algo == "flat_ppo" else 0]
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     import torch
 
@@ -54,6 +96,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     # an env worker), and the same seed gives the same weights on every machine.
     torch.set_num_threads(args.threads)
     config = sim_config(args)
+    mode = _train_mode(args, config)
+    if mode is not None:  # else neither --data nor a city: refused below, naming --data
+        refuse_unread(args, mode, TRAIN_READS)
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
@@ -93,6 +138,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
             "a recording trains in this process (--envs): drop them, or train live on a city "
             "(--rsu-junction all, no --data)"
         )
+    in_process = args.algo == "flat_ppo" or env_workers == 1
+    check_memory(
+        config, f"train ({args.envs} envs)", envs=args.envs,
+        frames=1 if in_process else env_workers,
+        processes=1 if in_process else env_workers + 1,
+        dense_start=config.perception.fusion == "attention",  # max fusion: sparse starts
+    )  # fmt: skip
     if not args.data.is_dir():
         raise ValueError(f"--data {args.data}: not a folder; pass a recording or V2X-Sim root")
     from racooper_sumo.rl.train import train_racooper
@@ -215,6 +267,10 @@ def _train_city(args, config, hppo, out: Path, log_dir: Path) -> int:
             "city is a Ray worker; add --backend ray (or --ray-address), or drop --cities"
         )
     rows = len(rsus) * args.cities
+    check_memory(
+        config, f"train ({args.cities} x {len(rsus)} RSUs)", envs=rows, frames=rows,
+        processes=args.cities + (backend != "local"),
+    )  # fmt: skip
     if args.episodes < rows:
         raise ValueError(
             f"--episodes {args.episodes} with {args.cities} x {len(rsus)} RSUs: a city period "
