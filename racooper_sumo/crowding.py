@@ -326,3 +326,30 @@ def _point_columns(xs: pd.Series) -> dict[str, list]:
         "bandwidth_mhz": [p.bandwidth_mhz for p in parsed],
         "period_ms": [p.period_ms for p in parsed],
     }
+
+
+def summary_lines(table: pd.DataFrame) -> list[str]:
+    """The leads of a `leads` table, one line a point, then the rule's choice."""
+    if table.empty:
+        return [
+            "no point has both a yardstick (oracle, oracle_lookahead) and a heuristic run on "
+            "every seed: the rule needs both"
+        ]
+    lines = ["yardstick minus best heuristic, AP@0.5 [points], paired 95% t-interval:"]
+    for row in table.itertuples():
+        mark = "  interval above 0" if row.above_zero else ""
+        lines.append(
+            f"  {row.x:<16} {row.yardstick} {100 * row.yardstick_ap50:.2f} - "
+            f"{row.best_heuristic} {100 * row.best_heuristic_ap50:.2f} = "
+            f"{100 * row.lead_ap50:+.2f} +- {100 * row.lead_ap50_ci95:.2f} ({row.seeds} seeds)"
+            f"{mark}"
+        )
+    choice = choose(table)
+    how = "its interval above 0" if choice.above_zero else "no interval above 0: the largest lead"
+    target = "met" if choice.target_met else "not met: refuted with this sweep"
+    lines.append(
+        f"the rule chooses {choice.point.name} ({how}): {choice.yardstick} minus "
+        f"{choice.best_heuristic} {100 * choice.lead_ap50:+.2f} +- "
+        f"{100 * choice.lead_ap50_ci95:.2f} AP@0.5; the target of 2 points is {target}"
+    )
+    return lines

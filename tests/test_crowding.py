@@ -152,3 +152,42 @@ def test_points_sharing_a_sumo_run_across_bandwidths_equal_their_own_runs(tmp_pa
     assert runs[True]["x"].nunique() == 2
     by_x = runs[True][runs[True]["method"] == "random"].set_index("x")["sum_rate_mbps"]
     assert by_x["M4_1MHz_200ms"] < by_x["M4_3MHz_200ms"]  # the bandwidth did change the rates
+
+
+def test_experiment_crowding_end_to_end_writes_the_sweep_the_leads_and_the_choice(tmp_path, capsys):
+    from racooper_sumo.cli import main
+
+    out = tmp_path / "crowding"
+    argv = ["experiment", "crowding", "--quick", "--x", "M4_3MHz_200ms", "--episodes", "1",
+            "--methods", "random,max_value,oracle,rsu_alone,all_features", "--out", str(out),
+            "--workers", "1"]  # fmt: skip
+    assert main(argv) == 0
+    frame = pd.read_csv(out / "crowding.csv")
+    assert set(frame["method"]) == {"random", "max_value", "oracle", "rsu_alone", "all_features"}
+    assert set(frame["x"]) == {"M4_3MHz_200ms"} and set(frame["seed"]) == {600}
+    leads = pd.read_csv(out / "crowding_leads.csv")
+    row = leads.iloc[0]
+    ap = frame.set_index("method")["ap50"]
+    best = max(("random", "max_value"), key=lambda m: ap[m])
+    assert row["best_heuristic"] == best and row["yardstick"] == "oracle"
+    assert row["lead_ap50"] == pytest.approx(ap["oracle"] - ap[best])
+    paired = pd.read_csv(out / "crowding_paired.csv")
+    assert set(paired["reference"]) == {best}
+    assert (out / "crowding.png").stat().st_size > 0
+    choice = (out / "crowding_choice.txt").read_text()
+    assert "the rule chooses M4_3MHz_200ms" in choice
+    assert "the rule chooses" in capsys.readouterr().out
+
+
+def test_experiment_crowding_refuses_recorded_frames_and_another_reference(tmp_path, capsys):
+    from racooper_sumo.cli import main
+
+    for extra, word in (
+        (["--data", str(tmp_path)], "--data"),
+        (["--reference", "oracle"], "--reference"),
+    ):
+        argv = ["experiment", "crowding", "--quick", "--out", str(tmp_path / "o"), *extra]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("racooper-sumo: error:") and word in err and "Traceback" not in err
+    assert not (tmp_path / "o" / "crowding.csv").exists()

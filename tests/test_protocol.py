@@ -46,5 +46,7 @@ def test_commands_draw_the_protocols_seeds(monkeypatch, tmp_path):
     )
     validation = [*sweep, "--first-seed", "900", "--seeds", "5"]
     assert _seeds_of(monkeypatch, experiments, "run_sweep", validation, 2) == list(VALIDATION_SEEDS)
+    crowding = ["experiment", "crowding", "--out", str(tmp_path / "c")]
+    assert _seeds_of(monkeypatch, experiments, "run_sweep", crowding, 2) == list(CROWDING_SEEDS)
     mapping = ["experiment", "regime-map", "--out", str(tmp_path / "m")]
     assert _seeds_of(monkeypatch, regime_map, "run_map", mapping, 2) == list(MAP_SEEDS)

@@ -329,11 +329,6 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
     from racooper_sumo import experiments as ex
     from racooper_sumo.io import write_csv_atomic, write_text_atomic
 
-    if args.data is not None:
-        raise UsageError(
-            "experiment crowding --data: the sweep sets the live traffic's connected share at "
-            "each M; drop --data"
-        )
     if args.reference is not None:
         raise UsageError(
             f"experiment crowding --reference {args.reference}: its paired table subtracts "
