@@ -75,3 +75,77 @@ def test_sparse_start_fuses_the_quantised_features_the_dense_start_fuses(bits):
     assert sparse.selection.sent.any()
     sent = sparse.selection.sent[0].any(dim=0)
     torch.testing.assert_close(sparse.fused_cells[0][sent], dense.fused_cells[0][sent])
+
+
+# --- 2. the set network counts only the present links on each RB -------------------------------
+
+
+def test_set_networks_power_level_counts_only_present_links_on_each_rb():
+    """The power level reads each link's RB and how many links share it: a padded slot (link
+    mask 0) is no link, so whatever RB index its row carries (0, as a rollout pads it, or any
+    other, or none) the present links' logits and the value are those of the state without
+    it, and the per-RB count is the number of present links on that RB, counted by hand."""
+    from racooper_sumo.rl.hppo import HPPOAgent, HPPOConfig, power_level_state
+    from racooper_sumo.rl.networks import LinkFeatures
+
+    m, k, p = 4, 2, 3
+    agent = HPPOAgent(3 * m + m * k + 1, m, k, p, HPPOConfig(network="set", seed=2))
+    rng = np.random.default_rng(3)
+    n = 64
+    s_eta = rng.normal(size=(n, agent.obs_dim)).astype(np.float32)
+    s_eta[:, 2 * m + m * k : 3 * m + m * k] = [1.0, 1.0, 0.0, 0.0]  # links 2 and 3 padded
+    s_eta = torch.from_numpy(s_eta)
+    present_rb = torch.from_numpy(rng.integers(0, k, size=(n, 2)))
+    states = {}
+    for name, padded_rb in (("rb 0", 0), ("rb 1", 1)):
+        rb = torch.cat([present_rb, torch.full((n, 2), padded_rb)], dim=1)
+        states[name] = power_level_state(s_eta, rb, k)
+    without = states["rb 0"].clone()
+    without[:, agent.obs_dim :].view(n, m, k)[:, 2:] = 0.0  # no one-hot for the padded slots
+    states["none"] = without
+    with torch.no_grad():
+        logits = {name: agent.power_level.logits(s)[:, :2] for name, s in states.items()}
+        values = {name: agent.power_level.value(s) for name, s in states.items()}
+        features, present = LinkFeatures(m, k, power_level=True)(states["rb 1"])
+    for name in ("rb 0", "rb 1"):
+        torch.testing.assert_close(logits[name], logits["none"])
+        torch.testing.assert_close(values[name], values["none"])
+    by_hand = torch.stack([(present_rb == rb).sum(1) for rb in range(k)], dim=1).float()
+    assert present.tolist() == [[True, True, False, False]] * n
+    for link in range(m):
+        assert torch.equal(features[:, link, -k:], by_hand)
+
+
+# --- 3. the boxes kept before NMS are the best by score ----------------------------------------
+
+
+def test_the_boxes_kept_before_nms_are_the_200_best_by_score():
+    """A frame with 484 confident anchors, 6 m apart (no two overlap, so NMS removes none),
+    their scores in a shuffled order, and room for 300 detections: what comes out is the 200
+    best by score (`PRE_NMS_CANDIDATES`), best first, at their cells' centres by hand."""
+    import dataclasses
+
+    from racooper_sumo.config import PerceptionConfig
+    from racooper_sumo.perception.model import HeadOutput
+    from racooper_sumo.perception.postprocess import PRE_NMS_CANDIDATES, detect
+
+    perception = dataclasses.replace(PerceptionConfig(), max_detections=300)
+    cells, anchors, half_m = 64, 2, perception.grid_half_extent_m
+    cell_m = 2 * half_m / cells
+    rows, cols = np.meshgrid(np.arange(0, cells, 3), np.arange(0, cells, 3), indexing="ij")
+    rows, cols = rows.ravel(), cols.ravel()  # 22 x 22 = 484 cells, 6 m apart
+    assert len(rows) > PRE_NMS_CANDIDATES == 200
+    logit = np.random.default_rng(0).permutation(np.linspace(-0.5, 6.0, len(rows)))
+    cls = torch.full((1, anchors, cells, cells), -20.0)
+    cls[0, 0, rows, cols] = torch.as_tensor(logit, dtype=torch.float32)  # anchor 0: yaw 0
+    head = HeadOutput(
+        cls, torch.zeros(1, anchors, 5, cells, cells), torch.zeros(1, anchors, 2, cells, cells)
+    )
+    (found,) = detect(head, perception)
+    best = np.argsort(-logit)[:200]
+    expected_xy = np.column_stack(
+        [-half_m + (rows[best] + 0.5) * cell_m, -half_m + (cols[best] + 0.5) * cell_m]
+    )
+    assert found.shape == (200, 6)
+    np.testing.assert_allclose(found[:, :2], expected_xy, atol=1e-4)
+    np.testing.assert_allclose(found[:, 5], 1 / (1 + np.exp(-logit[best])), rtol=1e-5)
