@@ -9,6 +9,12 @@ step the CAVs of the other co-band RSUs interfere on the RBs they were given
 period terminates (nothing left to send) or is truncated (T steps done) leaves ``agents``; the
 episode ends when none is left, and `reset` starts the next period.
 
+libsumo runs one simulation per process: the first city env of a process runs its SUMO here,
+a further one (while another env holds libsumo) in a worker process (`CityScansWorker`), which
+sends the scans; the backbone runs here either way, so the numbers do not depend on where SUMO
+ran. Several city envs therefore live in one process (PettingZoo's ``parallel_seed_test``
+makes two).
+
 Per agent: ``rewards`` Eq. (21) of its own links, ``infos`` the unweighted ``reward_terms``
 (``rate`` [Mbit/s], ``det_loss_drop``), ``det_loss`` and ``handovers`` (connected vehicles
 handed over into the RSU before this period).
@@ -30,18 +36,31 @@ from gymnasium.vector import AutoresetMode
 from pettingzoo import ParallelEnv
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.live import CityScenes
-from racooper_sumo.mobility import sumo_seed_of
+from racooper_sumo.live import CityScan, CityScenes, perceive_city
+from racooper_sumo.mobility import sumo_running_here, sumo_seed_of
 from racooper_sumo.perception.detector import EncodedBatch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.phy.interference import CrossChannels, reuse_bands
 from racooper_sumo.phy.period_channel import draw_period_channel
 from racooper_sumo.rl.allocators import NO_RB
 from racooper_sumo.rl.city_evaluate import CROSS_STREAM, _interference_of, rsu_stream
-from racooper_sumo.rl.env import OBS_BOUND, VALUE_SCALE
+from racooper_sumo.rl.env import (
+    OBS_BOUND,
+    VALUE_SCALE,
+    _recv,
+    _send,
+    close_worker,
+    serve,
+    spawn_worker,
+)
 from racooper_sumo.rl.evaluate import _streams
 from racooper_sumo.rl.period import CollaborativePeriods, observation
-from racooper_sumo.scenario import ALL_RSU_JUNCTIONS, load_scenario, rsu_junction_ids
+from racooper_sumo.scenario import (
+    ALL_RSU_JUNCTIONS,
+    ScenarioError,
+    load_scenario,
+    rsu_junction_ids,
+)
 
 
 class CityParallelEnv(ParallelEnv):
@@ -80,7 +99,7 @@ class CityParallelEnv(ParallelEnv):
         )
         self._action_space = spaces.MultiDiscrete([k] * m + [p] * m)
         self._seed = config.seed if seed is None else int(seed)
-        self._city: CityScenes | None = None
+        self._city: CityScenes | CityScansWorker | None = None
         self._periods: CollaborativePeriods | None = None
         self._interference = None
         self._handovers = np.zeros(len(self.possible_agents), dtype=np.int64)
@@ -95,7 +114,7 @@ class CityParallelEnv(ParallelEnv):
     # -- episodes ----------------------------------------------------------------------
     def _restart(self, seed: int) -> None:
         """(Re)start SUMO and every stream from ``seed``, as `run_city_episodes` lays them."""
-        self.close()
+        self.agents = []
         config, num_rsus = self.config, len(self.possible_agents)
         timing = config.timing
         streams = _streams(seed)
@@ -109,9 +128,19 @@ class CityParallelEnv(ParallelEnv):
             for r in range(num_rsus)
         ]
         lidar = [np.random.default_rng(rsu_stream(streams.lidar, r)) for r in range(num_rsus)]
-        self._city = CityScenes(
-            config, self.net, tuple(self.possible_agents), self.detector, sumo_seed, lidar
-        )
+        run = (config, self.net, tuple(self.possible_agents), sumo_seed, lidar)
+        if isinstance(self._city, CityScansWorker):
+            self._city.start(*run)
+        else:
+            if self._city is not None:
+                self._city.close()
+                self._city = None
+            if sumo_running_here():  # another env holds this process's libsumo
+                worker = CityScansWorker()
+                worker.start(*run)
+                self._city = worker
+            else:
+                self._city = CityScenes(*run[:3], None, *run[3:])
         bands = reuse_bands(self._city.rsu_xy_m, config.channel.reuse_factor)
         self._cross = None
         if config.channel.inter_cell_interference and len(set(bands.tolist())) < num_rsus:
@@ -138,7 +167,8 @@ class CityParallelEnv(ParallelEnv):
         if seed is not None or self._city is None:
             self._restart(self._seed if seed is None else int(seed))
         timing = self.config.timing
-        city_scene = self._city.next(0.0 if self._first else timing.period_s)
+        scan = self._city.scan(0.0 if self._first else timing.period_s)
+        city_scene = perceive_city(scan, self.detector, self.config)
         self._first = False
         scenes = city_scene.scenes
         self._handovers = city_scene.handovers
@@ -239,6 +269,98 @@ class CityParallelEnv(ParallelEnv):
             self._city.close()
             self._city = None
         self.agents = []
+
+
+class CityScansWorker:
+    """A city's SUMO run and LiDAR scans (`live.CityScenes.scan`) in a worker process of its
+    own: libsumo runs one simulation per process, so a second city env in a process runs its
+    SUMO here. The backbone stays with the env (the worker sends the voxelised scans), so a
+    city's numbers are the same in this process and in a worker.
+
+    The worker is a fresh interpreter (`rl.env.spawn_worker`), not a multiprocessing child: the
+    caller's script needs no ``if __name__ == "__main__"`` guard. ``start`` (re)starts its SUMO.
+    """
+
+    def __init__(self) -> None:
+        self._process, self._conn = spawn_worker("racooper_sumo.city", "city_worker_main")
+        self.rsu_xy_m = np.zeros((0, 2))
+        """RSU positions [m] of the run started last, shape [R, 2]."""
+
+    def _call(self, command: str, argument=None):
+        if self._process is None:
+            raise RuntimeError("this city worker is closed")
+        try:
+            _send(self._conn, (command, argument))
+            status, payload = _recv(self._conn)
+        except (EOFError, OSError):
+            raise RuntimeError(
+                f"city worker (pid {self._process.pid}) ended unexpectedly"
+            ) from None
+        if status == "error":
+            kind, message = payload
+            if kind == "ScenarioError":  # a bad net reads as it would in this process
+                raise ScenarioError(message)
+            if kind == "ValueError":
+                raise ValueError(message)
+            raise RuntimeError(f"city worker: {kind}: {message}")
+        return payload
+
+    def start(
+        self,
+        config: SimConfig,
+        net: Path,
+        junction_ids: tuple[str, ...],
+        sumo_seed: int,
+        lidar_rngs: list[np.random.Generator],
+    ) -> None:
+        """(Re)start the worker's `live.CityScenes` (the generators travel as copies)."""
+        self.rsu_xy_m = self._call("start", (config, net, junction_ids, sumo_seed, lidar_rngs))
+
+    def scan(self, advance_s: float) -> CityScan:
+        """`live.CityScenes.scan` in the worker."""
+        return self._call("scan", advance_s)
+
+    def close(self) -> None:
+        if self._process is None:
+            return
+        close_worker(self._conn, self._process)
+        self._process = None
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def city_worker_main(fd: int) -> None:
+    """Entry of a `CityScansWorker`'s process: one `live.CityScenes` (without a detector) over
+    the connection on ``fd``, (re)built by ``start``, scanned by ``scan``."""
+    import signal
+    from multiprocessing.connection import Connection
+
+    def _stop(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)  # through the finally below: SUMO closed, temp removed
+
+    signal.signal(signal.SIGTERM, _stop)
+    conn = Connection(fd)
+    scenes: CityScenes | None = None
+
+    def handle(command: str, argument):
+        nonlocal scenes
+        if command == "start":
+            if scenes is not None:
+                scenes.close()
+                scenes = None
+            config, net, junction_ids, sumo_seed, lidar_rngs = argument
+            scenes = CityScenes(config, net, junction_ids, None, sumo_seed, lidar_rngs)
+            return scenes.rsu_xy_m
+        return scenes.scan(argument)
+
+    try:
+        serve(conn, handle)
+    except (EOFError, KeyboardInterrupt):
+        pass
+    finally:
+        if scenes is not None:
+            scenes.close()
 
 
 def parallel_env(net: str | Path, **kwargs: Any) -> CityParallelEnv:

@@ -108,8 +108,9 @@ class LiveScenes:
         self.close()
 
 
-class _Scanned(NamedTuple):
-    """One RSU's scene before the backbone: the sample it feeds and what the scene keeps."""
+class ScannedScene(NamedTuple):
+    """One RSU's scene before the backbone: the sample it feeds and what the scene keeps
+    (plain arrays: it crosses to the process that holds the backbone, `city`'s worker)."""
 
     snapshot: VehicleSnapshot
     selection: CavSelection
@@ -126,7 +127,7 @@ def _scan(
     snapshot: VehicleSnapshot,
     selection: CavSelection,
     rng: np.random.Generator,
-) -> _Scanned:
+) -> ScannedScene:
     """Scan the snapshot from the RSU of ``sensors`` and its CAV slots; voxelise the frame."""
     start = time.perf_counter()
     frame = sensors.perceive(snapshot, selection, rng)
@@ -135,10 +136,14 @@ def _scan(
     gt = gt_boxes_rsu_bev(frame, config.perception.grid_half_extent_m)
     sample = frame_sample(frame_points_in_rsu_frame(frame), frame.present, gt, config.perception)
     rsu_xy_m = sensors.scenario.rsu_xy_m
-    return _Scanned(snapshot, selection, sample, gt, lidar_s, time.perf_counter() - start, rsu_xy_m)
+    return ScannedScene(
+        snapshot, selection, sample, gt, lidar_s, time.perf_counter() - start, rsu_xy_m
+    )
 
 
-def _perceived(parts: list[_Scanned], detector: BevDetector, config: SimConfig) -> list[LiveScene]:
+def _perceived(
+    parts: list[ScannedScene], detector: BevDetector, config: SimConfig
+) -> list[LiveScene]:
     """The scenes of ``parts``, their samples encoded in one batched backbone forward."""
     start = time.perf_counter()
     with torch.no_grad():
@@ -187,6 +192,19 @@ class CityScene(NamedTuple):
     """Connected vehicles handed over into each RSU since the previous period. Shape [R]."""
 
 
+class CityScan(NamedTuple):
+    """One period of a city before the backbone: a `ScannedScene` per RSU, and the handovers."""
+
+    scanned: list[ScannedScene]
+    handovers: np.ndarray
+    """Connected vehicles handed over into each RSU since the previous period. Shape [R]."""
+
+
+def perceive_city(scan: CityScan, detector: BevDetector, config: SimConfig) -> CityScene:
+    """The `CityScene` of ``scan``: every RSU's sample encoded in one batched backbone forward."""
+    return CityScene(_perceived(scan.scanned, detector, config), scan.handovers)
+
+
 class CityScenes:
     """Many RSUs on one SUMO run (libsumo: one per process), perceived on demand.
 
@@ -196,8 +214,8 @@ class CityScenes:
     ``traffic.handover_margin_db``) and may hold a slot only there, so a CAV is served by one
     RSU at a time and leaves its slot when it hands over. The connected vehicles are the same
     for every RSU (one draw per vehicle id). With one RSU every vehicle is associated with it,
-    and the scenes are `LiveScenes`' own. ``detector`` None: `select` only (what `record`
-    scans itself), no `next`.
+    and the scenes are `LiveScenes`' own. ``detector`` None: `select` (what `record` scans
+    itself) and `scan` (what the city env perceives itself), no `next`.
     """
 
     def __init__(
@@ -254,16 +272,21 @@ class CityScenes:
         ]
         return snapshot, selections, handovers
 
-    def next(self, advance_s: float) -> CityScene:
-        """Advance SUMO by ``advance_s`` seconds; associate, select and perceive every RSU."""
-        if self.detector is None:
-            raise RuntimeError("CityScenes without a detector: use select(), not next()")
+    def scan(self, advance_s: float) -> CityScan:
+        """Advance SUMO by ``advance_s`` seconds; associate, select and scan every RSU (all
+        but the backbone, which `perceive_city` runs)."""
         snapshot, selections, handovers = self.select(advance_s)
-        parts = [
+        scanned = [
             _scan(self.config, sensors, snapshot, selection, rng)
             for sensors, selection, rng in zip(self.sensors, selections, self.rngs, strict=True)
         ]
-        return CityScene(_perceived(parts, self.detector, self.config), handovers)
+        return CityScan(scanned, handovers)
+
+    def next(self, advance_s: float) -> CityScene:
+        """Advance SUMO by ``advance_s`` seconds; associate, select and perceive every RSU."""
+        if self.detector is None:
+            raise RuntimeError("CityScenes without a detector: use select() or scan(), not next()")
+        return perceive_city(self.scan(advance_s), self.detector, self.config)
 
     def close(self) -> None:
         self.mobility.close()

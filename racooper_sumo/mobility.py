@@ -327,6 +327,11 @@ _active: SumoMobility | None = None
 """The SumoMobility whose simulation libsumo runs now (libsumo holds one per process)."""
 
 
+def sumo_running_here() -> bool:
+    """Whether this process's libsumo runs a simulation now (it holds one per process)."""
+    return _active is not None or bool(libsumo.simulation.isLoaded())
+
+
 def sumo_seed_of(seed: int | np.random.SeedSequence) -> int:
     """SUMO's ``--seed`` for a run seeded with ``seed`` (a whole number or a SeedSequence): the
     sequence's first 32-bit word modulo 2^31 - 1 (SUMO takes a positive int)."""
@@ -414,7 +419,7 @@ class SumoMobility:
         global _active
         if self._started:
             raise RuntimeError("this SumoMobility is already started; call close() first")
-        if _active is not None or libsumo.simulation.isLoaded():
+        if sumo_running_here():
             raise RuntimeError(
                 "libsumo runs one simulation per process; close the other or use a separate process"
             )
