@@ -149,3 +149,54 @@ def test_the_boxes_kept_before_nms_are_the_200_best_by_score():
     assert found.shape == (200, 6)
     np.testing.assert_allclose(found[:, :2], expected_xy, atol=1e-4)
     np.testing.assert_allclose(found[:, 5], 1 / (1 + np.exp(-logit[best])), rtol=1e-5)
+
+
+# --- 4. live ground truth covers the whole perception grid -------------------------------------
+
+
+def test_live_ground_truth_reaches_the_edge_of_the_64_m_grid(bundled_net, monkeypatch):
+    """On the default +-64 m grid a live scene's ground truth holds every vehicle whose centre
+    lies on the grid (|x|, |y| < 64 m from the RSU), 50 m out and beyond, and none off it:
+    `LiveScenes.next` on a hand-made snapshot (SUMO's place taken by a stand-in that returns
+    it), the bundled net's RSU at the origin."""
+    import dataclasses
+
+    from test_synthetic import hand_snapshot
+
+    import racooper_sumo.live as live
+    from racooper_sumo.config import SimConfig
+    from racooper_sumo.perception.model import BevDetector
+    from racooper_sumo.scenario import load_scenario
+
+    config = SimConfig()
+    assert config.perception.grid_half_extent_m == 64.0
+    on_grid = [(20.0, 0.0), (50.0, 0.0), (0.0, -50.0), (-40.0, 55.0), (62.0, -62.0)]
+    off_grid = [(70.0, 0.0), (10.0, -66.0)]
+    snapshot = hand_snapshot(
+        [(f"v{i}", x, y, 0.0, 5.0, 2.0, 1.6, "car") for i, (x, y) in enumerate(on_grid + off_grid)]
+    )
+    scenario = dataclasses.replace(load_scenario(bundled_net), buildings=())
+    assert scenario.rsu_xy_m == (0.0, 0.0)
+
+    class HandMobility:
+        """SUMO's place: the scenario and the one hand-made snapshot."""
+
+        def __init__(self, *args, **kwargs):
+            self.scenario, self.rsu_xy_m = scenario, scenario.rsu_xy_m
+
+        def start(self):
+            return self
+
+        def advance(self, advance_s):
+            return snapshot
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(live, "SumoMobility", HandMobility)
+    torch.manual_seed(0)
+    detector = BevDetector(config.perception, config.features).eval()
+    with live.LiveScenes(config, bundled_net, detector, 0, np.random.default_rng(0)) as scenes:
+        scene = scenes.next(0.0)
+    found = sorted(map(tuple, np.round(scene.gt_boxes[:, :2], 6).tolist()))
+    assert found == sorted(on_grid)
