@@ -8,15 +8,21 @@ In process (``cli.main``): the refusals come before any simulation, so each case
 from __future__ import annotations
 
 import argparse
-import importlib
 import math
 from pathlib import Path
 
 import pytest
 
 from racooper_sumo import memory
-from racooper_sumo.cli import COMMAND_FAMILIES, build_parser, main
-from racooper_sumo.cli.options import Reads
+from racooper_sumo.cli import build_parser, main
+from racooper_sumo.cli.options import (
+    Reads,
+    audit_markdown,
+    declared_reads,
+    options_of,
+    subcommand_of,
+    subcommands,
+)
 from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.ranges import range_notes
 from racooper_sumo.rl.train import DEFAULT_POLICY
@@ -25,55 +31,29 @@ GRID_NET = Path(__file__).resolve().parents[1] / "sumo_scenarios" / "grid" / "gr
 
 
 # -- the audit: each command's modes against its parser -------------------------------------
-def _leaves(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()):
-    """(command words, parser) of every subcommand that runs something."""
-    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    if not subs:
-        yield path, parser
-        return
-    for action in subs:
-        for name, sub in action.choices.items():
-            yield from _leaves(sub, (*path, name))
+def _leaves() -> dict[tuple[str, ...], argparse.ArgumentParser]:
+    return dict(subcommands(build_parser()))
 
 
 def _options(parser: argparse.ArgumentParser) -> dict[str, argparse.Action]:
-    """{dest: action} of a subcommand's options (not -h, not positionals)."""
-    return {
-        a.dest: a
-        for a in parser._actions
-        if a.option_strings and not isinstance(a, argparse._HelpAction)
-    }
+    return options_of(parser)
 
 
 def _modes() -> list[Reads]:
-    """Every `Reads` the command families declare: their ``*_READS`` and each experiment's."""
-    from racooper_sumo.cli import experiment
-
-    found: list[Reads] = []
-    for family in COMMAND_FAMILIES:
-        for name in dir(family):
-            value = getattr(family, name)
-            if name.endswith("_READS") and isinstance(value, tuple):
-                found += [v for v in value if isinstance(v, Reads)]
-    names = next(a for a in _leaf_parser(("experiment",))._actions if a.dest == "name").choices
-    found += [experiment.experiment_reads(name) for name in names]
-    return found
+    return declared_reads()
 
 
 def _leaf_parser(words: tuple[str, ...]) -> argparse.ArgumentParser:
-    return dict(_leaves(build_parser()))[words]
+    return _leaves()[words]
 
 
 def _leaf_of(mode: Reads) -> tuple[str, ...]:
-    """The subcommand a mode belongs to: the longest leaf its command starts with."""
-    words = tuple(mode.command.split())
-    leaves = [path for path, _ in _leaves(build_parser())]
-    return max((p for p in leaves if words[: len(p)] == p), key=len)
+    return subcommand_of(mode, _leaves())
 
 
 def test_every_option_is_read_by_some_mode_of_its_command_and_every_declared_one_exists():
     modes = _modes()
-    for path, parser in _leaves(build_parser()):
+    for path, parser in _leaves().items():
         options = _options(parser)
         own = [m for m in modes if _leaf_of(m) == path]
         if not options:
@@ -183,6 +163,15 @@ def test_the_ignored_options_a_user_met_are_refused(argv, fragment, tmp_path, ca
     assert not (tmp_path / "o").exists()
 
 
+def test_the_audit_table_in_the_docs_holds_every_declared_row():
+    page = set((Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text().splitlines())
+    missing = [row for row in audit_markdown(build_parser()).splitlines() if row not in page]
+    assert not missing, (
+        f"docs/cli.md: the option table lacks {missing[:3]}; paste "
+        "racooper_sumo.cli.options.audit_markdown(racooper_sumo.cli.build_parser()) there"
+    )
+
+
 def test_an_option_typed_at_its_default_is_seen_as_given():
     from racooper_sumo.cli.options import given
 
@@ -244,6 +233,15 @@ def test_a_size_that_cannot_fit_is_refused_in_one_line_before_sumo_starts(
     limit = memory.machine_memory_bytes()
     assert "needs about" in errors[0] and f"{memory.gigabytes(limit[0])}" in errors[0], errors[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_the_crowding_sweep_refuses_a_grid_that_cannot_fit(tmp_path, capsys, no_sumo):
+    config = tmp_path / "big.toml"
+    config.write_text(TOO_LARGE["grid"])
+    argv = ["experiment", "crowding", "--quick", "--config", str(config), "--out", f"{tmp_path}/o"]
+    assert main(argv) == 2
+    errors = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(errors) == 1 and "experiment crowding" in errors[0] and "needs about" in errors[0]
 
 
 def test_the_estimate_counts_the_period_features_as_allocated():
@@ -376,8 +374,3 @@ def test_a_band_as_wide_as_its_carrier_is_refused(tmp_path, capsys):
     assert len(lines) == 1 and "must be below the carrier" in lines[0], lines
     with pytest.raises(ValueError, match="below the carrier"):
         _with(channel={"bandwidth_hz": 5.9e9})
-
-
-def test_every_family_module_is_importable_by_name():
-    for family in COMMAND_FAMILIES:
-        assert importlib.import_module(family.__name__) is family

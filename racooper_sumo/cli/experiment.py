@@ -61,6 +61,14 @@ EXPERIMENT_READS = {
         "it plays one period, at the configuration's seed",
         refused="weights data",
     ),
+    "crowding": reads(
+        "experiment crowding",
+        "config task net rsu_junction quick seeds episodes methods x policy first_seed workers "
+        "backend ray_address out",
+        "it sweeps the link slots M x bandwidth x period against each point's best heuristic, "
+        "with the shipped detector",
+        refused="data reference",
+    ),
     "all": reads(
         "experiment all",
         "config task net rsu_junction quick seeds episodes methods policy reference first_seed "
@@ -74,10 +82,12 @@ EXPERIMENT_READS = {
 
 def experiment_reads(name: str) -> Reads:
     """The options ``experiment name`` reads (`cli.options`): its own, or a sweep's."""
-    from racooper_sumo.experiments import DATA_EXPERIMENTS
+    from racooper_sumo.experiments import DATA_EXPERIMENTS, experiments
 
     if name in EXPERIMENT_READS:
         return EXPERIMENT_READS[name]
+    if name not in experiments():
+        raise KeyError(f"experiment {name}: declare the options it reads in EXPERIMENT_READS")
     if name in DATA_EXPERIMENTS:
         return reads(f"experiment {name}", SWEEP_OPTIONS + " data split val_frames test_frames",
                      refused="weights")  # fmt: skip
@@ -160,7 +170,11 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
             "(experiment regime takes it)"
         )
-    _check_points(args, base, methods)
+    available = ex.experiments(args.quick)
+    chosen = {"case_study": [], "all": list(available.values())}.get(
+        args.name, [available.get(args.name)]
+    )
+    _check_points(args, base, methods, [_chosen_points(e, args.x) for e in chosen])
     if args.name in ("case_study", "all"):
         config = _task(args).config(args.config)
         if args.rsu_junction:
@@ -219,24 +233,19 @@ def _run_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_points(args: argparse.Namespace, base: dict, methods: list[str]) -> None:
-    """Every point's configuration warned about where beyond its models' ranges, and refused
-    where the workers' periods cannot fit this machine's memory, before any point runs."""
-    from racooper_sumo import experiments as ex
+def _check_points(args: argparse.Namespace, base: dict, methods: list[str], sweeps) -> None:
+    """The configuration of every point of ``sweeps`` (`experiments.Experiment`) warned about
+    where beyond its models' ranges, and refused where the workers' periods cannot fit this
+    machine's memory, before any point runs."""
     from racooper_sumo import memory
     from racooper_sumo.cli.arguments import check_net_rsus
     from racooper_sumo.cli.checks import check_memory, warn_ranges
     from racooper_sumo.config import SimConfig
     from racooper_sumo.scenario import names_city
 
-    available = ex.experiments(args.quick)
-    names = {"case_study": [], "all": list(available)}.get(args.name, [args.name])
-    start = with_overrides(SimConfig(), base)
-    configs = [start] + [
-        with_overrides(start, point.overrides)
-        for name in names
-        for point in _chosen_points(available[name], args.x).points
-    ]
+    start = with_overrides(SimConfig(), base)  # case_study's, and every point's base
+    points = [point for sweep in sweeps for point in sweep.points]
+    configs = [with_overrides(start, point.overrides) for point in points] or [start]
     warn_ranges(configs, args)
     rsus = len(check_net_rsus(args.net, args.rsu_junction)) if names_city(args.rsu_junction) else 1
     envs, workers = memory.period_envs(methods) * rsus, args.workers
@@ -338,6 +347,7 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     methods += [name for name in policies if name not in methods]
     experiment = _chosen_points(ex.crowding_experiment(args.quick), args.x)
+    _check_points(args, _task(args).base_overrides(args.config), methods, [experiment])
     if args.rsu_junction:
         experiment = experiment._replace(
             points=[
