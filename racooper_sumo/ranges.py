@@ -10,10 +10,7 @@ configuration is checked (`config.ChannelConfig`: a band at least as wide as its
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
-
-if TYPE_CHECKING:
-    from racooper_sumo.config import SimConfig
+from typing import Any, NamedTuple
 
 SPEED_OF_LIGHT_MPS = 299_792_458.0
 
@@ -67,8 +64,9 @@ def doppler_hz(speed_mps: float, carrier_hz: float) -> float:
     return speed_mps * carrier_hz / SPEED_OF_LIGHT_MPS
 
 
-def range_notes(config: SimConfig) -> list[RangeNote]:
-    """Each value of ``config`` beyond the range its model was written for."""
+def range_notes(config: Any) -> list[RangeNote]:
+    """Each value of ``config`` (a `config.SimConfig`, which imports this module for its
+    refusals) beyond the range its model was written for."""
     channel, traffic, timing = config.channel, config.traffic, config.timing
     perception, features = config.perception, config.features
     notes: list[RangeNote] = []
