@@ -95,6 +95,29 @@ def layer(module: str) -> str:
     return parts[1] if len(parts) > 1 else ""
 
 
+def room(module: str) -> str:
+    """The part of the package a module is drawn in as one room: a sub-package (``rl``,
+    ``perception``...) or a top-level module (``live``, ``city``...)."""
+    return ".".join(module.split(".")[:2])
+
+
+def crosses_rooms(module: str, target: str) -> bool:
+    """Whether ``module``'s import of ``target`` is one between rooms. The package itself
+    (``import racooper_sumo``, for ``__version__``) is no room: Python runs it before any of
+    its modules, whoever names it."""
+    return target != PACKAGE and room(target) != room(module)
+
+
+def room_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The import graph between rooms (`room`, `crosses_rooms`)."""
+    rooms: dict[str, set[str]] = {}
+    for module, targets in graph.items():
+        rooms.setdefault(room(module), set()).update(
+            room(t) for t in targets if crosses_rooms(module, t)
+        )
+    return rooms
+
+
 def test_the_graph_sees_the_imports_it_must_hold():
     """The walk finds imports at the top, in functions and of sibling modules."""
     graph = import_graph()
@@ -112,6 +135,33 @@ def test_find_cycle_reports_a_cycle_it_is_given():
 def test_no_import_cycle_among_the_package_modules():
     cycle = find_cycle(import_graph())
     assert cycle is None, "import cycle: " + " -> ".join(cycle or [])
+
+
+def reaches(graph: dict[str, set[str]], start: str) -> set[str]:
+    """The nodes ``start`` leads to through one or more edges of ``graph``."""
+    seen: set[str] = set()
+    todo = list(graph.get(start, ()))
+    while todo:
+        node = todo.pop()
+        if node not in seen:
+            seen.add(node)
+            todo.extend(graph.get(node, ()))
+    return seen
+
+
+def test_no_room_imports_one_above_it():
+    """With every sub-package taken as one room, the rooms still import one way: no module
+    imports one of a room that imports its own room back (as `perception.recording` once
+    imported `live`, which imports perception). Every such import is listed."""
+    graph = import_graph()
+    rooms = room_graph(graph)
+    back = sorted(
+        f"{module} -> {target}"
+        for module, targets in graph.items()
+        for target in targets
+        if crosses_rooms(module, target) and room(module) in reaches(rooms, room(target))
+    )
+    assert not back, "imports between rooms that import each other: " + "; ".join(back)
 
 
 def test_no_layer_below_rl_imports_rl():

@@ -31,6 +31,7 @@ RECORD_READS = (
 def _cmd_record(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from racooper_sumo.city_recording import record_city
     from racooper_sumo.perception.recording import record
     from racooper_sumo.scenario import names_city
 
@@ -52,16 +53,11 @@ def _cmd_record(args: argparse.Namespace) -> int:
         def progress(state) -> None:
             bar.update(state.frames_done - bar.n)
 
-        out = record(
-            config,
-            args.net,
-            args.frames,
-            args.out,
-            scene_frames=args.scene_frames,
-            progress=progress,
-            points=args.points,
-            rsu_junctions=junctions if len(junctions) > 1 else None,
-        )
+        options = {"scene_frames": args.scene_frames, "progress": progress, "points": args.points}
+        if len(junctions) > 1:
+            out = record_city(config, args.net, junctions, args.frames, args.out, **options)
+        else:
+            out = record(config, args.net, args.frames, args.out, **options)
     if len(junctions) > 1:
         print(
             f"wrote {args.frames} periods x {len(junctions)} RSUs = "

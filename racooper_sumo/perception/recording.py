@@ -11,7 +11,7 @@ import os
 import re
 import shutil
 import tempfile
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -544,104 +544,53 @@ def _file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def record(
-    config: SimConfig,
-    net_path: str | Path,
-    frames: int,
-    out_dir: str | Path,
-    scene_frames: int = 100,
-    progress: Callable[[RecordingProgress], None] | None = None,
-    buildings_path: str | Path | None = None,
-    points: bool = False,
-    rsu_junctions: Sequence[str] | None = None,
-) -> Path:
-    """Record ``frames`` periods of SUMO, perceived by the synthetic LiDARs, as a V2X-Sim layout:
-    the tables and each scene's packed voxels on the grid of ``config.perception``, and, where
-    ``points``, the ``.pcd.bin`` clouds (a full V2X-Sim-compatible copy; see the module).
+class RecordingPlan(NamedTuple):
+    """A recording's scenes and seeds (`recording_plan`)."""
 
-    Scenes are ``scene_frames`` consecutive periods (the last may be shorter), each from its own
-    SUMO run with its own seed, taken after the warm-up (steady traffic,
-    `TrafficConfig.effective_warmup_s`), so that the scenes, and the train / validation / test
-    splits made of them, are independent traffic samples rather than stretches of one run. The
-    CAVs are the connected vehicles holding the ``config.channel.num_links`` link slots
-    (`mobility.CavSlots`): slot k is one vehicle for as long as it stays in range, as V2X-Sim's
-    agent k is.
+    scene_lengths: list[int]
+    """Frames (periods) of each SUMO scene."""
+    scene_seqs: list[np.random.SeedSequence]
+    """Each SUMO scene's seed sequence (SUMO's seed: `mobility.sumo_seed_of`)."""
+    lidar_seq: np.random.SeedSequence
+    """The LiDAR range noise's."""
 
-    A city (``rsu_junctions``, two or more junction ids): ``frames`` periods of SUMO, each
-    perceived by every RSU; SUMO scene s gives one recording scene per RSU r,
-    ``scene_<s>_rsu<r>`` (`scene_name`), the RSU's frames of that run, its scenes listed in the
-    provenance with their junction. A CAV holds a slot at the RSU it is associated with
-    (`live.CityScenes`, handover margin ``traffic.handover_margin_db``); the RSU's pose is its
-    agent 0, so `train --data` and the recorded-frame evaluation read each scene as a
-    single-RSU period around that junction (no inter-RSU interference: a recording holds no
-    other RSU's allocation). Scenes of one SUMO run are consecutive, so a split by whole scenes
-    separates runs except at its borders. Each RSU has its own LiDAR noise stream (the second
-    child spawns one per RSU); ``buildings_path`` is for one RSU only.
 
-    Randomness: ``SeedSequence(config.seed)`` spawns two children: the first spawns one child
-    per scene, whose state gives that scene's SUMO seed (and the CAV draws), the second gives
-    the LiDAR range noise. The same configuration gives byte-identical files.
-
-    A recording is written into a temporary folder beside ``out_dir`` and renamed to
-    ``out_dir`` at the end, so an interrupted run leaves nothing under ``out_dir``; an existing,
-    non-empty ``out_dir`` is refused. Returns ``out_dir``.
-    """
+def recording_plan(config: SimConfig, frames: int, scene_frames: int) -> RecordingPlan:
+    """The scenes of a recording of ``frames`` periods in scenes of ``scene_frames`` and their
+    seeds: ``SeedSequence(config.seed)`` spawns two children, the first one child per scene
+    (whose state gives that scene's SUMO seed and the CAV draws), the second the LiDAR noise."""
     for name, value, low in (
         ("frames", frames, 1),
         ("scene_frames", scene_frames, 1),
     ):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{name}={value!r} must be a whole number >= {low}")
+    sumo_seq, lidar_seq = np.random.SeedSequence(config.seed).spawn(2)
+    num_scenes = -(-frames // scene_frames)
+    scene_seqs = sumo_seq.spawn(num_scenes)
+    scene_lengths = [min(scene_frames, frames - s * scene_frames) for s in range(num_scenes)]
+    return RecordingPlan(scene_lengths, scene_seqs, lidar_seq)
+
+
+def write_staged(
+    out_dir: str | Path,
+    provenance: Mapping[str, Any],
+    net_path: Path,
+    config: SimConfig,
+    fill: Callable[[RecordingWriter], None],
+    points: bool = False,
+    interleaved: bool = False,
+) -> Path:
+    """A recording written by ``fill(writer)`` into a temporary folder beside ``out_dir`` and
+    renamed to ``out_dir`` at the end, so an interrupted run leaves nothing under ``out_dir``;
+    an existing, non-empty ``out_dir`` is refused before ``fill`` runs. ``provenance`` goes
+    into the recording as it is (`recording_provenance`). Returns ``out_dir``."""
     out_dir = Path(out_dir)
     if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
         raise DatasetError(
             f"recording folder {out_dir}: exists and is not empty; choose a new --out folder "
             "(recordings are never overwritten)"
         )
-    net_path = Path(net_path)
-    junctions = tuple(rsu_junctions or ())
-    city = len(junctions) > 1
-    if city and buildings_path is not None:
-        raise ValueError("buildings_path: a city recording reads each junction's buildings itself")
-    root = np.random.SeedSequence(config.seed)
-    sumo_seq, lidar_seq = root.spawn(2)
-    num_scenes = -(-frames // scene_frames)
-    scene_seqs = sumo_seq.spawn(num_scenes)
-    scene_lengths = [min(scene_frames, frames - s * scene_frames) for s in range(num_scenes)]
-    # SUMO's --seed of each scene's run, as SumoMobility derives it from the scene's child; a
-    # city's run gets the child's seed as an int (`live.CityScenes`), which SUMO derives again.
-    sumo_seeds = [sumo_seed_of(child) for child in scene_seqs]
-    if city:
-        scene_list = [
-            {
-                "name": scene_name(s, r),
-                "sumo_seed": sumo_seed_of(sumo_seeds[s]),
-                "frames": scene_lengths[s],
-                "rsu_junction": junction,
-            }
-            for s in range(num_scenes)
-            for r, junction in enumerate(junctions)
-        ]
-    else:
-        scene_list = [
-            {"name": scene_name(s), "sumo_seed": sumo_seeds[s], "frames": scene_lengths[s]}
-            for s in range(num_scenes)
-        ]
-    provenance = {
-        "generator": "racooper-sumo",
-        "version": racooper_sumo.__version__,
-        "net": {
-            "file": net_path.name,
-            "sha256": _file_sha256(net_path) if net_path.is_file() else "",
-        },
-        "seed": config.seed,
-        "frames": frames * (len(junctions) if city else 1),
-        "scene_frames": scene_frames,
-        **({"periods": frames, "rsu_junctions": list(junctions)} if city else {}),
-        "scenes": scene_list,
-        "config": dataclasses.asdict(config),
-    }
-
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(
         tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=out_dir.parent)
@@ -653,14 +602,9 @@ def record(
             location=net_path.stem,
             perception=config.perception,
             points=points,
-            interleaved=city,
+            interleaved=interleaved,
         )
-        if city:
-            _record_city(config, net_path, junctions, scene_lengths, sumo_seeds, lidar_seq,
-                         writer, progress)  # fmt: skip
-        else:
-            _record_one(config, net_path, scene_lengths, scene_seqs, lidar_seq, writer,
-                        progress, buildings_path)  # fmt: skip
+        fill(writer)
         writer.close()
         if out_dir.exists():
             out_dir.rmdir()  # empty (checked above); a folder made meanwhile fails loudly here
@@ -671,20 +615,85 @@ def record(
     return out_dir
 
 
+def recording_provenance(
+    config: SimConfig,
+    net_path: Path,
+    frames: int,
+    scene_frames: int,
+    scenes: list[dict[str, Any]],
+    city: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A recording's provenance: generator, net (name and SHA-256), seed, ``frames`` written,
+    ``scene_frames``, a city's ``city`` fields (periods, junctions), the ``scenes`` and the
+    whole configuration."""
+    return {
+        "generator": "racooper-sumo",
+        "version": racooper_sumo.__version__,
+        "net": {
+            "file": net_path.name,
+            "sha256": _file_sha256(net_path) if net_path.is_file() else "",
+        },
+        "seed": config.seed,
+        "frames": frames,
+        "scene_frames": scene_frames,
+        **(city or {}),
+        "scenes": scenes,
+        "config": dataclasses.asdict(config),
+    }
+
+
+def record(
+    config: SimConfig,
+    net_path: str | Path,
+    frames: int,
+    out_dir: str | Path,
+    scene_frames: int = 100,
+    progress: Callable[[RecordingProgress], None] | None = None,
+    buildings_path: str | Path | None = None,
+    points: bool = False,
+) -> Path:
+    """Record ``frames`` periods of SUMO around one RSU, perceived by the synthetic LiDARs, as a
+    V2X-Sim layout: the tables and each scene's packed voxels on the grid of
+    ``config.perception``, and, where ``points``, the ``.pcd.bin`` clouds (a full
+    V2X-Sim-compatible copy; see the module). A city's: `racooper_sumo.city_recording`.
+
+    Scenes are ``scene_frames`` consecutive periods (the last may be shorter), each from its own
+    SUMO run with its own seed (`recording_plan`), taken after the warm-up (steady traffic,
+    `TrafficConfig.effective_warmup_s`), so that the scenes, and the train / validation / test
+    splits made of them, are independent traffic samples rather than stretches of one run. The
+    CAVs are the connected vehicles holding the ``config.channel.num_links`` link slots
+    (`mobility.CavSlots`): slot k is one vehicle for as long as it stays in range, as V2X-Sim's
+    agent k is. The same configuration gives byte-identical files, written atomically
+    (`write_staged`). Returns ``out_dir``.
+    """
+    plan = recording_plan(config, frames, scene_frames)
+    net_path = Path(net_path)
+    scenes = [
+        {"name": scene_name(s), "sumo_seed": sumo_seed_of(seq), "frames": length}
+        for s, (seq, length) in enumerate(zip(plan.scene_seqs, plan.scene_lengths, strict=True))
+    ]
+    provenance = recording_provenance(config, net_path, frames, scene_frames, scenes)
+
+    def fill(writer: RecordingWriter) -> None:
+        _record_one(config, net_path, plan, writer, progress, buildings_path)
+
+    return write_staged(out_dir, provenance, net_path, config, fill, points=points)
+
+
 def _record_one(
     config: SimConfig,
     net_path: Path,
-    scene_lengths: list[int],
-    scene_seqs: list[np.random.SeedSequence],
-    lidar_seq: np.random.SeedSequence,
+    plan: RecordingPlan,
     writer: RecordingWriter,
     progress: Callable[[RecordingProgress], None] | None,
     buildings_path: str | Path | None,
 ) -> None:
     """`record`'s scenes around one RSU: one SUMO run per scene."""
-    rng = np.random.default_rng(lidar_seq)
-    done, total = 0, sum(scene_lengths)
-    for scene_index, (scene_seq, length) in enumerate(zip(scene_seqs, scene_lengths, strict=True)):
+    rng = np.random.default_rng(plan.lidar_seq)
+    done, total = 0, sum(plan.scene_lengths)
+    for scene_index, (scene_seq, length) in enumerate(
+        zip(plan.scene_seqs, plan.scene_lengths, strict=True)
+    ):
         scene = scene_name(scene_index)
         with SumoMobility(
             net_path,
@@ -704,34 +713,3 @@ def _record_one(
                 done += 1
                 if progress is not None:
                     progress(RecordingProgress(done, total, scene))
-
-
-def _record_city(
-    config: SimConfig,
-    net_path: Path,
-    junctions: tuple[str, ...],
-    scene_lengths: list[int],
-    sumo_seeds: list[int],
-    lidar_seq: np.random.SeedSequence,
-    writer: RecordingWriter,
-    progress: Callable[[RecordingProgress], None] | None,
-) -> None:
-    """`record`'s scenes of a city: one SUMO run per scene, every RSU's view of each period."""
-    from racooper_sumo.live import CityScenes
-
-    rngs = [np.random.default_rng(child) for child in lidar_seq.spawn(len(junctions))]
-    done, total = 0, sum(scene_lengths)
-    for scene_index, (sumo_seed, length) in enumerate(zip(sumo_seeds, scene_lengths, strict=True)):
-        names = [scene_name(scene_index, r) for r in range(len(junctions))]
-        with CityScenes(config, net_path, junctions, None, sumo_seed, rngs) as scenes:
-            for _ in range(length):
-                snapshot, selections, _ = scenes.select(config.timing.period_s)
-                for name, sensors, selection, rng in zip(
-                    names, scenes.sensors, selections, rngs, strict=True
-                ):
-                    writer.add_frame(name, sensors.perceive(snapshot, selection, rng))
-                done += 1
-                if progress is not None:
-                    progress(RecordingProgress(done, total, names[0]))
-        for name in names:
-            writer.end_scene(name)
