@@ -27,8 +27,8 @@ NUM_LINKS = (4, 8, 12, 16)
 """M: link slots per RSU."""
 BANDWIDTHS_MHZ = (1.0, 3.0, 5.0)
 """Total bandwidth B [MHz], split into `NUM_RBS` equal RBs."""
-PERIODS_MS = (100, 200)
-"""Perception period [ms]."""
+PERIODS_MS = (200, 100)
+"""Perception period [ms]; the paper's first, so that its points are the first to finish."""
 QUICK_NUM_LINKS = (4, 8)
 QUICK_BANDWIDTHS_MHZ = (1.0, 3.0)
 QUICK_PERIODS_MS = (200,)
@@ -50,10 +50,16 @@ BOUNDS = ("rsu_alone", "all_features")
 METHODS = (*HEURISTICS, *YARDSTICKS, *BOUNDS)
 """Every method the sweep runs (``oracle_lookahead`` only where `lookahead_affordable`)."""
 
-LOOKAHEAD_MAX_LINKS = 8
-"""``oracle_lookahead`` runs at the points with at most this many link slots: its cost grows
-with M (docs/crowding.md gives the measurement that set it); above, the yardstick is
-``oracle``."""
+LOOKAHEAD_MAX_LINKS = 4
+"""``oracle_lookahead`` runs at the points with at most this many link slots; above, the
+yardstick is ``oracle``. Set from its measured cost before the sweep ran (docs/crowding.md,
+"Cost"): about twice the oracle's at M = 8 and 16, and the sweep without it already needs
+about twice its budget."""
+
+
+LATE_METHODS = ("oracle_lookahead",)
+"""Run after every other method has run at every point: the costliest, and where it is
+missing the yardstick is ``oracle``."""
 
 
 def penetration(num_links: int) -> float:

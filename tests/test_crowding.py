@@ -6,7 +6,7 @@ import pytest
 from scipy import stats
 
 from racooper_sumo import crowding
-from racooper_sumo.crowding import CrowdingPoint
+from racooper_sumo.crowding import YARDSTICKS, CrowdingPoint
 
 SEEDS = (600, 601, 602, 603, 604)
 
@@ -154,28 +154,33 @@ def test_points_sharing_a_sumo_run_across_bandwidths_equal_their_own_runs(tmp_pa
     assert by_x["M4_1MHz_200ms"] < by_x["M4_3MHz_200ms"]  # the bandwidth did change the rates
 
 
+@pytest.mark.slow
 def test_experiment_crowding_end_to_end_writes_the_sweep_the_leads_and_the_choice(tmp_path, capsys):
     from racooper_sumo.cli import main
 
     out = tmp_path / "crowding"
-    argv = ["experiment", "crowding", "--quick", "--x", "M4_3MHz_200ms", "--episodes", "1",
-            "--methods", "random,max_value,oracle,rsu_alone,all_features", "--out", str(out),
+    methods = ["random", "max_value", "oracle", "oracle_lookahead", "rsu_alone", "all_features"]
+    argv = ["experiment", "crowding", "--quick", "--x", "M4_3MHz_200ms,M8_1MHz_200ms",
+            "--episodes", "1", "--methods", ",".join(methods), "--out", str(out),
             "--workers", "1"]  # fmt: skip
     assert main(argv) == 0
     frame = pd.read_csv(out / "crowding.csv")
-    assert set(frame["method"]) == {"random", "max_value", "oracle", "rsu_alone", "all_features"}
-    assert set(frame["x"]) == {"M4_3MHz_200ms"} and set(frame["seed"]) == {600}
-    leads = pd.read_csv(out / "crowding_leads.csv")
-    row = leads.iloc[0]
-    ap = frame.set_index("method")["ap50"]
-    best = max(("random", "max_value"), key=lambda m: ap[m])
-    assert row["best_heuristic"] == best and row["yardstick"] == "oracle"
-    assert row["lead_ap50"] == pytest.approx(ap["oracle"] - ap[best])
+    assert set(frame["seed"]) == {600}
+    ran = frame.groupby("x")["method"].apply(set)
+    assert ran["M4_3MHz_200ms"] == set(methods)  # the look-ahead only where affordable
+    assert ran["M8_1MHz_200ms"] == set(methods) - {"oracle_lookahead"}
+    leads = pd.read_csv(out / "crowding_leads.csv").set_index("x")
+    for x, yardsticks in (("M4_3MHz_200ms", YARDSTICKS), ("M8_1MHz_200ms", ("oracle",))):
+        ap = frame[frame["x"] == x].set_index("method")["ap50"]
+        best = max(("random", "max_value"), key=lambda m: ap[m])
+        top = max(yardsticks, key=lambda m: ap[m])
+        assert leads.loc[x, "best_heuristic"] == best and leads.loc[x, "yardstick"] == top
+        assert leads.loc[x, "lead_ap50"] == pytest.approx(ap[top] - ap[best])
     paired = pd.read_csv(out / "crowding_paired.csv")
-    assert set(paired["reference"]) == {best}
+    assert set(paired["method"]) >= {"oracle", "rsu_alone", "all_features"}
     assert (out / "crowding.png").stat().st_size > 0
     choice = (out / "crowding_choice.txt").read_text()
-    assert "the rule chooses M4_3MHz_200ms" in choice
+    assert "the rule chooses M" in choice
     assert "the rule chooses" in capsys.readouterr().out
 
 

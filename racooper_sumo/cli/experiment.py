@@ -357,21 +357,28 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
         )
     first = CROWDING_SEEDS[0] if args.first_seed is None else args.first_seed
     count = args.seeds or (1 if args.quick else len(CROWDING_SEEDS))
-    path = ex.run_sweep(
-        experiment,
-        out,
-        list(range(first, first + count)),
-        args.episodes or (2 if args.quick else CROWDING_EPISODES),
-        methods,
-        args.net,
-        workers=args.workers,
-        backend=backend_of(args),
-        quick_warmup=args.quick,
-        on_point=lambda line: print(line, flush=True),
-        policies=policies,
-        base_overrides=_task(args).base_overrides(args.config),
-        ray_address=args.ray_address,
-    )
+    if not methods:
+        raise UsageError("--methods: no method given; e.g. --methods max_value,oracle")
+    # The look-ahead last, once every other method has run everywhere (docs/crowding.md).
+    late = [m for m in methods if m in crowding.LATE_METHODS]
+    for phase in ([m for m in methods if m not in late], late):
+        if not phase:
+            continue
+        path = ex.run_sweep(
+            experiment,
+            out,
+            list(range(first, first + count)),
+            args.episodes or (2 if args.quick else CROWDING_EPISODES),
+            phase,
+            args.net,
+            workers=args.workers,
+            backend=backend_of(args),
+            quick_warmup=args.quick,
+            on_point=lambda line: print(line, flush=True),
+            policies=policies,
+            base_overrides=_task(args).base_overrides(args.config),
+            ray_address=args.ray_address,
+        )
     frame = pd.read_csv(path)
     write_csv_atomic(ex.confidence_table(path), out / "crowding_summary.csv")
     write_csv_atomic(crowding.paired_against_best(frame), out / "crowding_paired.csv")
