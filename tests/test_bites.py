@@ -200,3 +200,108 @@ def test_live_ground_truth_reaches_the_edge_of_the_64_m_grid(bundled_net, monkey
         scene = scenes.next(0.0)
     found = sorted(map(tuple, np.round(scene.gt_boxes[:, :2], 6).tolist()))
     assert found == sorted(on_grid)
+
+
+# --- 5. a city's interference is each RSU's own, from the same method's links elsewhere ------
+
+
+@pytest.mark.parametrize("num_alloc", [1, 2])
+def test_city_interference_is_laid_out_rsu_major_against_a_hand_sum(num_alloc):
+    """The step callback of a city (`rl.city_evaluate._interference_of`) gives env r A + a
+    (RSU r, method a: RSU-major) E_r^k = sum of P_l g_{l,r}^k over the links l of method a at
+    the other RSUs of r's band on RB k, summed here link by link: 3 RSUs of 2 links, RSUs 0
+    and 1 on one band, RSU 2 alone on another (it hears nothing)."""
+    from racooper_sumo.phy.interference import interfering_links
+    from racooper_sumo.rl.city_evaluate import _interference_of
+
+    rsus, links, rbs, steps, substeps = 3, 2, 2, 2, 3
+    bands = np.array([0, 0, 1])
+    interferes = interfering_links(np.repeat(np.arange(rsus), links), bands)
+    rng = np.random.default_rng(0)
+    gain = rng.uniform(1e-12, 1e-9, size=(steps, substeps, rsus, rsus * links, rbs))
+    power_w = np.array([0.2, 0.05, 0.01])
+    callback = _interference_of(gain, interferes, power_w, num_alloc)
+    for step in range(steps):
+        rb = rng.integers(-1, rbs, size=(rsus * num_alloc, links))  # -1: silent
+        rb[:, 0] = rng.integers(0, rbs, size=rsus * num_alloc)  # every RSU sends on some RB
+        power = rng.integers(0, len(power_w), size=(rsus * num_alloc, links))
+        got = callback(step, rb, power)
+        assert got.shape == (rsus * num_alloc, substeps, rbs)
+        for r in range(rsus):
+            for a in range(num_alloc):
+                expected = np.zeros((substeps, rbs))
+                for other in range(rsus):
+                    if other == r or bands[other] != bands[r]:
+                        continue
+                    for m in range(links):
+                        k = rb[other * num_alloc + a, m]
+                        if k < 0:
+                            continue
+                        p = power_w[power[other * num_alloc + a, m]]
+                        expected[:, k] += p * gain[step, :, r, other * links + m, k]
+                np.testing.assert_allclose(got[r * num_alloc + a], expected, rtol=1e-12)
+        assert np.all(got[2 * num_alloc : 3 * num_alloc] == 0.0)  # RSU 2: alone on its band
+        assert np.all(got[: 2 * num_alloc].sum(axis=(1, 2)) > 0.0)
+
+
+class _StreamSpy:
+    """An allocator that keeps what its RSU gave it: the first draws of its method stream at
+    each reset and each step's small-scale fading (CSI gain over alpha_m) of its links; it
+    sends every link on RB 0 at the top power (so the other RSU hears it)."""
+
+    name = "spy"
+
+    def __init__(self, made: list) -> None:
+        self.draws: list[np.ndarray] = []
+        self.fading: list[np.ndarray] = []
+        made.append(self)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.draws.append(rng.random(4))
+
+    def allocate(self, context):
+        from racooper_sumo.rl.allocators import NO_RB, Allocation
+
+        alpha_lin = 10 ** (context.large_scale_gain_db / 10)
+        fading = np.where(context.link_mask[:, None], context.gain_lin, 0.0)
+        self.fading.append(fading / np.where(alpha_lin > 0, alpha_lin, 1.0)[:, None])
+        rb = np.where(context.link_mask, 0, NO_RB)
+        return Allocation(rb_index=rb.astype(np.int64), power_index=np.zeros_like(rb))
+
+
+@pytest.mark.slow
+def test_city_rows_ignore_the_method_order_and_each_rsu_draws_its_own_streams():
+    """A city of two co-band neighbours (interference on) and three methods: each (RSU,
+    method)'s rows are the same whichever order the methods are given in, so the interference
+    an RSU hears under a method comes from that method's links at the other RSU; and the two
+    RSUs draw from streams of their own: their method streams' first numbers differ, and so
+    do the small-scale fading of their serving channels."""
+    from pathlib import Path
+
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.rl.city_evaluate import run_city_episodes
+
+    net = Path(__file__).resolve().parents[1] / "sumo_scenarios" / "grid" / "grid.net.xml"
+    config = config_32m(
+        None, {"traffic": {"warmup_s": 60.0}, "timing": {"period_ms": 20}, "seed": 3}
+    )
+    assert config.channel.inter_cell_interference and config.channel.reuse_factor == 1
+    detector = load_detector(None, config.perception, config.features)
+    runs, spies = [], []
+    for methods in (["max_rate", "random", "spy"], ["spy", "random", "max_rate"]):
+        made: list[_StreamSpy] = []
+        result = run_city_episodes(
+            config, net, ("N", "NE"), methods, 1, detector,
+            extra_allocators={"spy": lambda made=made: _StreamSpy(made)},
+        )  # fmt: skip
+        runs.append(result.episodes.set_index(["rsu", "method"]).sort_index())
+        spies.append([spy for spy in made if spy.draws])
+    assert runs[0]["num_cavs"].min() > 0  # both RSUs have CAVs: they interfere
+    import pandas as pd
+
+    pd.testing.assert_frame_equal(runs[0], runs[1], check_exact=True)
+    for used in spies:
+        assert len(used) == 2  # one spy per RSU
+        first, second = used
+        assert not np.array_equal(first.draws[0], second.draws[0])
+        assert not np.allclose(first.fading[0], second.fading[0])
