@@ -305,3 +305,64 @@ def test_city_rows_ignore_the_method_order_and_each_rsu_draws_its_own_streams():
         first, second = used
         assert not np.array_equal(first.draws[0], second.draws[0])
         assert not np.allclose(first.fading[0], second.fading[0])
+
+
+# --- 6. the encoding store never reuses an encoding made by other code or another Q ------------
+
+
+def test_the_encoding_store_reads_no_encoding_made_by_other_code_or_another_q(
+    tmp_path, monkeypatch
+):
+    """An encoding stored by one version of the code is not read by another: editing the
+    configuration module, a perception module or the period's module (in a copy of the
+    package the store is pointed at) gives the frame another file, and the one written before
+    is not found; a Q that changes the stored values (features.bits_per_value) does too."""
+    import shutil
+    from pathlib import Path
+
+    import racooper_sumo
+    from racooper_sumo.perception.detector import encode_batch, voxels_sample
+    from racooper_sumo.perception.model import BevDetector
+    from racooper_sumo.rl.encoding_store import EncodingStore, code_digest
+    from racooper_sumo.rl.period import SparseEncoding
+
+    config = config_32m()
+    torch.manual_seed(0)
+    detector = BevDetector(config.perception, config.features).eval()
+    perception = config.perception
+    voxels = np.zeros((5, perception.voxels_z, perception.voxels_xy, perception.voxels_xy))
+    voxels[:3, 1, 10:20, 12:15] = 1.0
+    sample = voxels_sample(voxels, np.array([1, 1, 1, 0, 0], bool), np.zeros((0, 5)))
+    with torch.no_grad():
+        encoding = SparseEncoding.of(detector, config, encode_batch(detector, [sample]))
+
+    package = Path(racooper_sumo.__file__).parent
+    copy = tmp_path / "racooper_sumo"
+    shutil.copytree(package / "perception", copy / "perception")
+    (copy / "rl").mkdir()
+    for name in ("__init__.py", "config.py", "rl/period.py"):
+        shutil.copy(package / name, copy / name)
+    folder = tmp_path / "encodings"
+    try:
+        monkeypatch.setattr(racooper_sumo, "__file__", str(copy / "__init__.py"))
+        code_digest.cache_clear()
+        store = EncodingStore(folder, detector, config)
+        written = store.path_of(sample)
+        store.write(written, encoding)
+        assert written.exists() and store.read(store.path_of(sample)) is not None
+        for name in ("config.py", "perception/quantise.py", "rl/period.py"):
+            source = (copy / name).read_text()
+            (copy / name).write_text(source + "\n# an edit\n")
+            code_digest.cache_clear()
+            edited = EncodingStore(folder, detector, config)
+            assert edited.path_of(sample) != written, name
+            assert edited.read(edited.path_of(sample)) is None, name
+            (copy / name).write_text(source)
+        code_digest.cache_clear()
+        assert EncodingStore(folder, detector, config).path_of(sample) == written
+        for bits in (16, 8):
+            other_q = with_overrides(config, {"features": {"bits_per_value": bits}})
+            assert EncodingStore(folder, detector, other_q).path_of(sample) != written, bits
+    finally:
+        monkeypatch.undo()
+        code_digest.cache_clear()
