@@ -366,3 +366,39 @@ def test_the_encoding_store_reads_no_encoding_made_by_other_code_or_another_q(
     finally:
         monkeypatch.undo()
         code_digest.cache_clear()
+
+
+# --- 7. the regime map's rule asks for an interval above 0 -------------------------------------
+
+
+def test_the_regime_rule_takes_the_bound_whose_interval_lies_above_zero():
+    """Criterion 2 wants the CAVs' AP@0.5 gain >= 12 points with its 95% interval above 0: of
+    two scenes that meet everything else with the same 20-point gain, the first in the rule's
+    order has an interval of +-25 (it straddles 0: fails), the second +-5 (15 to 25: passes),
+    so the rule passes over the first and chooses the second."""
+    import pandas as pd
+
+    from racooper_sumo import regime_map as rm
+
+    straddles, above = [name for name, _ in rm.scenes()][:2]
+    bounds, conditions, rise = [], [], []
+    for scene, half in ((straddles, 25.0), (above, 5.0)):
+        bounds.append({
+            "scene": scene,
+            "all_features_minus_rsu_ap50": 20.0, "all_features_minus_rsu_ap50_ci95": half,
+            "sparse_all_minus_rsu_ap50": 20.0, "sparse_all_minus_rsu_ap50_ci95": half,
+        })  # fmt: skip
+        for model in rm.REALISABLE:
+            conditions.append({"scene": scene, "rate_model": model, "bandwidth_mhz": 3.0,
+                               "period_ms": 200, "oracle_wanted_delivered": 0.5})  # fmt: skip
+            rise += [{"scene": scene, "rate_model": model, "method": method, "ap50": 1.0}
+                     for method in rm.BASELINES]  # fmt: skip
+    rule = rm.evaluate_rule(pd.DataFrame(bounds), pd.DataFrame(conditions), pd.DataFrame(rise))
+    by = rule.set_index(["scene", "rate_model"])
+    for model in rm.REALISABLE:
+        assert not by.loc[(straddles, model), "c2_bounds"]
+        assert by.loc[(straddles, model), "criteria_met"] == 3
+        assert by.loc[(above, model), "c2_bounds"]
+        assert by.loc[(above, model), "criteria_met"] == 4
+    chosen = rule[rule["chosen"]]
+    assert chosen[["scene", "rate_model"]].values.tolist() == [[above, "nr_cqi"]]
