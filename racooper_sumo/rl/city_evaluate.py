@@ -4,9 +4,11 @@ the RSUs of a method stepping together so that each hears the others' CAVs.
 Per period (episode): SUMO advances once; every vehicle is associated with one RSU
 (`live.CityScenes`); each RSU's serving channel begins the period on its M CAVs and draws the
 period's gains (as `rl.evaluate.run_episodes` does for one RSU); the cross channels
-(`phy.interference.CrossChannels`) draw every CAV's gain toward the other co-band RSUs. All
-RSUs x methods run as the environments of one `CollaborativePeriods` (one batched fusion and
-head forward a step); at each step the allocations of method X at every RSU give the
+(`phy.interference.CrossChannels`) draw every CAV's gain toward the other co-band RSUs. Each
+method in turn runs its RSUs as the environments of one `CollaborativePeriods` (one batched
+fusion and head forward a step; never batched with another method's, so a method's numbers do
+not depend on the others run beside it, `rl.evaluate`); at each step the allocations of method
+X at every RSU give the
 interference each RSU of X hears on each RB (`phy.interference.inter_cell_interference_w`),
 added to that RSU's SINR (`phy.rates.received_sinr`). The allocators do not see it: an RSU
 knows its own CAVs' channels, not the other cells' allocations.
@@ -115,14 +117,9 @@ def run_city_episodes(
     rows: list[dict] = []
     detections = {j: {name: [] for name in names} for j in junction_ids}
     ground_truth: dict[str, list[np.ndarray]] = {j: [] for j in junction_ids}
-    num_alloc = len(allocating)
     periods = (
         CollaborativePeriods(
-            config,
-            detector,
-            num_rsus * num_alloc,
-            channels[0].power_levels_w,
-            channels[0].noise_w,
+            config, detector, num_rsus, channels[0].power_levels_w, channels[0].noise_w
         )
         if allocating
         else None
@@ -188,31 +185,27 @@ def run_city_episodes(
                 if on_episode is not None:
                     on_episode(episode)
                 continue
-            env_rsu = np.repeat(np.arange(num_rsus), num_alloc)  # env = r * A + a
-            encoded = _stack_repeated([scene.encoded for scene in scenes], num_alloc)
+            encoded = _stack_repeated([scene.encoded for scene in scenes], 1)  # env = RSU
             interference = None
             if cross_gain_lin is not None:
                 interference = _interference_of(
-                    cross_gain_lin, cross.interferes, channels[0].power_levels_w, num_alloc
+                    cross_gain_lin, cross.interferes, channels[0].power_levels_w, 1
                 )
-            env_rows, final = _allocate_envs(
-                periods,
-                [allocators[r][name] for r in range(num_rsus) for name in allocating],
-                [name for _ in range(num_rsus) for name in allocating],
-                [period_channels[r] for r in env_rsu],
-                encoded,
-                [scenes[r].gt_boxes for r in env_rsu],
-                [
-                    method_rng(method_seqs[r], episode, name)
-                    for r in range(num_rsus)
-                    for name in allocating
-                ],
-                [bases[r] for r in env_rsu],
-                interference=interference,
-            )
-            rows.extend(env_rows)
-            for env, r in enumerate(env_rsu):
-                detections[junction_ids[r]][allocating[env % num_alloc]].append(final[env])
+            for name in allocating:  # one method at a time: env r is its RSU r
+                env_rows, final = _allocate_envs(
+                    periods,
+                    [allocators[r][name] for r in range(num_rsus)],
+                    [name] * num_rsus,
+                    period_channels,
+                    encoded,
+                    [scene.gt_boxes for scene in scenes],
+                    [method_rng(method_seqs[r], episode, name) for r in range(num_rsus)],
+                    bases,
+                    interference=interference,
+                )
+                rows.extend(env_rows)
+                for r, junction in enumerate(junction_ids):
+                    detections[junction][name].append(final[r])
             if on_episode is not None:
                 on_episode(episode)
     frame = pd.DataFrame(rows)

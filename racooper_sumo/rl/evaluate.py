@@ -4,8 +4,11 @@ Each period (one episode) SUMO advances once; the M CAVs are selected; the chann
 large-scale state is updated from their positions and its small-scale fading is drawn for all
 T x T_s sub-steps once; the RSU and CAV LiDARs scan the same scene and the frozen backbone
 encodes every agent once. Every method then runs the T decision steps of the period on that same
-channel and the same features (common random numbers), all methods batched as environments of
-one `CollaborativePeriods`, so differences between methods are differences of allocation.
+channel and the same features (common random numbers), so differences between methods are
+differences of allocation. The methods run one after the other, each alone on the single
+environment of the `CollaborativePeriods`, never batched together: a row's float result can
+depend on how many rows a matrix product holds (MKL's small-M kernels), so a shared batch would
+make a method's L_det depend, in its last bits, on which other methods share the run.
 
 The two bounds need no channel: ``rsu_alone`` (nothing delivered) and ``all_features``
 (every CAV cell delivered).
@@ -328,12 +331,10 @@ def _evaluate(
     trace: list[dict] | None,
 ) -> RunResult:
     """The periods of ``scenes`` through every method: per period, one channel draw for all,
-    the two bounds, then the allocating methods batched in one `CollaborativePeriods`."""
+    the two bounds, then each allocating method in turn on one `CollaborativePeriods` env."""
     allocating = [name for name, alloc in allocators.items() if alloc is not None]
     periods = (
-        CollaborativePeriods(
-            config, detector, len(allocating), channel.power_levels_w, channel.noise_w
-        )
+        CollaborativePeriods(config, detector, 1, channel.power_levels_w, channel.noise_w)
         if allocating
         else None
     )
@@ -385,22 +386,25 @@ def _allocate_period(
     detections: dict[str, list[np.ndarray]],
     trace: list[dict] | None = None,
 ) -> list[dict]:
-    """Every allocating method through the T steps of one period, batched; with ``trace``, one
-    dict per method, step and CAV is appended (rate and remaining value v_m^t before the step)."""
-    num = len(allocating)
-    rows, final = _allocate_envs(
-        periods,
-        [allocators[name] for name in allocating],
-        list(allocating),
-        [period] * num,
-        _repeat(encoded, num),
-        [gt] * num,
-        [method_rng(method_seq, base["episode"], name) for name in allocating],
-        [base] * num,
-        trace,
-    )
-    for env, name in enumerate(allocating):
-        detections[name].append(final[env])
+    """Every allocating method through the T steps of one period, one after the other on the
+    single env of ``periods`` (a method's numbers are then those of a run of it alone); with
+    ``trace``, one dict per method, step and CAV is appended (rate and remaining value v_m^t
+    before the step)."""
+    rows = []
+    for name in allocating:
+        method_rows, final = _allocate_envs(
+            periods,
+            [allocators[name]],
+            [name],
+            [period],
+            _repeat(encoded, 1),
+            [gt],
+            [method_rng(method_seq, base["episode"], name)],
+            [base],
+            trace,
+        )
+        rows.extend(method_rows)
+        detections[name].append(final[0])
     return rows
 
 
