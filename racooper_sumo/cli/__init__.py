@@ -14,6 +14,7 @@ import sys
 from racooper_sumo.cli import (
     bench,
     experiment,
+    leaderboard,
     perception,
     policy,
     record,
@@ -28,7 +29,18 @@ from racooper_sumo.scenario import BUNDLED_NET, ScenarioError
 
 __all__ = ["BUNDLED_NET", "DATA_DEFAULTS", "DATA_SPLITS", "build_parser", "main"]
 
-COMMAND_FAMILIES = (scenario, task, run, record, perception, train, policy, experiment, bench)
+COMMAND_FAMILIES = (
+    scenario,
+    task,
+    run,
+    record,
+    perception,
+    train,
+    policy,
+    experiment,
+    leaderboard,
+    bench,
+)
 """Modules adding their subcommands, in the order ``--help`` lists them."""
 
 
