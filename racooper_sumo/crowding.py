@@ -258,70 +258,84 @@ def paired_against_best(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def plot(frame: pd.DataFrame, png: Path, methods: Sequence[str] = METHODS) -> Path:
-    """One figure: a panel per (period, bandwidth), AP@0.5 [%] of every method against M with
-    its 95% t-interval over seeds; the yardsticks drawn solid and thick, the heuristics thin,
-    the bounds dashed grey. Written atomically."""
+    """One figure of what the rule weighs: a panel per (period, bandwidth), every method's
+    AP@0.5 minus the point's best heuristic [points] against M, paired by seed with its 95%
+    t-interval (`paired_against_best`). The yardsticks thick, the heuristics thin (the best at
+    0, marked by a square in its colour), ``all_features`` dashed (the headroom left), a dotted
+    line at the target's +2 points; ``rsu_alone`` is left out (tens of points below: its rows
+    are in the CSV). Written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from racooper_sumo.experiments import mean_ci95, save_figure
+    from racooper_sumo.experiments import save_figure
 
-    parsed = frame.assign(**_point_columns(frame["x"]))
-    periods = sorted(parsed["period_ms"].unique())
-    bandwidths = sorted(parsed["bandwidth_mhz"].unique())
+    paired = paired_against_best(frame)
+    paired = paired[paired["method"] != "rsu_alone"]
+    paired = paired.assign(**_point_columns(paired["x"]))
+    grid = frame.assign(**_point_columns(frame["x"]))
+    periods = sorted(grid["period_ms"].unique(), reverse=True)
+    bandwidths = sorted(grid["bandwidth_mhz"].unique())
     fig, axes = plt.subplots(
         len(periods),
         len(bandwidths),
-        figsize=(3.6 * len(bandwidths), 3.0 * len(periods) + 0.6),
+        figsize=(3.6 * len(bandwidths), 2.8 * len(periods) + 1.2),
         sharex=True,
         sharey=True,
         squeeze=False,
     )
-    shown = [m for m in methods if m in set(parsed["method"])]
-    shown += [m for m in parsed["method"].unique() if m not in shown]
+    shown = [m for m in methods if m in set(frame["method"]) and m != "rsu_alone"]
+    shown += [m for m in frame["method"].unique() if m not in shown and m != "rsu_alone"]
     colours = {m: f"C{i % 10}" for i, m in enumerate(shown)}
     for r, period in enumerate(periods):
         for c, bandwidth in enumerate(bandwidths):
             ax = axes[r][c]
-            cell = parsed[(parsed["period_ms"] == period) & (parsed["bandwidth_mhz"] == bandwidth)]
+            cell = paired[(paired["period_ms"] == period) & (paired["bandwidth_mhz"] == bandwidth)]
             for method in shown:
-                rows = cell[cell["method"] == method]
-                if rows.empty:
-                    continue
-                stats = [
-                    (m, *mean_ci95(g["ap50"], len(g)))
-                    for m, g in rows.groupby("num_links", sort=True)
-                ]
-                links, mean, half = (np.array(v, dtype=float) for v in zip(*stats, strict=True))
+                rows = cell[cell["method"] == method].sort_values("num_links")
                 style = {"color": colours[method], "marker": "o", "markersize": 3, "capsize": 2}
                 if method in BOUNDS:
-                    style.update(
-                        color="0.5", linestyle="--", marker="s" if method == "rsu_alone" else "^"
-                    )
+                    style.update(color="0.45", linestyle="--", marker="^")
                 elif method in YARDSTICKS:
                     style.update(linewidth=2.2)
                 else:
-                    style.update(linewidth=1.0)
-                ax.errorbar(links, 100 * mean, yerr=100 * half, label=method, **style)
+                    style.update(linewidth=0.9)
+                # A heuristic that is the best at a point has no row there: it is the 0 line.
+                ax.errorbar(
+                    rows["num_links"],
+                    100 * rows["ap50"],
+                    yerr=100 * rows["ap50_ci95"],
+                    label=method,
+                    **style,
+                )
+            for links, best in cell.groupby("num_links")["reference"].first().items():
+                ax.plot(links, 0.0, "s", color=colours.get(best, "black"), markersize=6, zorder=3)
+            ax.axhline(0.0, color="black", linewidth=0.8)
+            ax.axhline(100 * TARGET_LEAD_AP50, color="black", linewidth=0.8, linestyle=":")
             ax.set_title(f"{bandwidth:g} MHz, {period} ms", fontsize=9)
             ax.grid(alpha=0.3)
             if r == len(periods) - 1:
                 ax.set_xlabel("link slots M (penetration 0.15 M/4)")
             if c == 0:
-                ax.set_ylabel("AP@0.5 [%]")
-            ax.set_xticks(sorted(parsed["num_links"].unique()))
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=min(len(labels), 5), fontsize=7)
-    seeds = parsed["seed"].nunique()
+                ax.set_ylabel("minus best heuristic,\nAP@0.5 [points]")
+            ax.set_xticks(sorted(grid["num_links"].unique()))
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color="0.45" if m in BOUNDS else colours[m], marker="o", markersize=3,
+               linestyle="--" if m in BOUNDS else "-", linewidth=2.2 if m in YARDSTICKS else 0.9)
+        for m in shown
+    ]  # fmt: skip
+    handles.append(Line2D([], [], color="0.3", marker="s", linestyle="", markersize=6))
+    labels = [*shown, "the best heuristic (its colour) at 0"]
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=7)
     fig.suptitle(
-        f"experiment crowding: AP@0.5 against M, K = {NUM_RBS}, mean and 95% t-interval over "
-        f"{seeds} seeds",
+        f"experiment crowding, K = {NUM_RBS}: each method minus the point's best heuristic, "
+        f"paired over {grid['seed'].nunique()} seeds (95% t-intervals); dotted: +2 points",
         fontsize=9,
-        y=0.995,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     return save_figure(fig, png)
 
 
