@@ -402,3 +402,52 @@ def test_the_regime_rule_takes_the_bound_whose_interval_lies_above_zero():
         assert by.loc[(above, model), "criteria_met"] == 4
     chosen = rule[rule["chosen"]]
     assert chosen[["scene", "rate_model"]].values.tolist() == [[above, "nr_cqi"]]
+
+
+# --- 8. city training validates on the validation seeds ----------------------------------------
+
+
+def test_city_training_validates_on_the_validation_seeds_not_a_test_seed(tmp_path, monkeypatch):
+    """`train_city` validates (Random's reference, then the greedy policy after each block) on
+    cities reset with the protocol's validation seed, never a test seed: the city (a hand-made
+    two-RSU stand-in for SUMO's) records the seed of every reset made while a validation runs."""
+    from test_city_train import TwoRSUs
+
+    import racooper_sumo.city_training as city_training
+    import racooper_sumo.rl.train as train_module
+    from racooper_sumo.config import SimConfig
+    from racooper_sumo.protocol import TEST_SEEDS, VALIDATION_SEEDS
+    from racooper_sumo.rl.hppo import hppo_preset
+
+    validating = []
+    seeds: list[tuple[bool, int | None]] = []
+
+    class SeedRecordingCity(TwoRSUs):
+        def __init__(self, *args, **kwargs):
+            super().__init__(short_steps=2, long_steps=3)
+
+        def reset(self, seed=None, options=None):
+            seeds.append((bool(validating), seed))
+            return super().reset(seed=seed, options=options)
+
+    real_validation = train_module.validation_return
+
+    def validation_return(*args, **kwargs):
+        validating.append(True)
+        try:
+            return real_validation(*args, **kwargs)
+        finally:
+            validating.pop()
+
+    monkeypatch.setattr(city_training, "CityParallelEnv", SeedRecordingCity)
+    monkeypatch.setattr(train_module, "validation_return", validation_return)
+    city_training.train_city(
+        SimConfig(seed=3), tmp_path / "net.xml", "N,NE", 4, tmp_path / "city.pt",
+        tmp_path / "logs", val_periods=1, val_every=2,
+        hppo=hppo_preset("paper", seed=0, update_every_episodes=2), log=lambda _: None,
+    )  # fmt: skip
+    validation_seeds = [seed for during, seed in seeds if during and seed is not None]
+    assert len(validation_seeds) == 3  # Random's reference, then after episodes 2 and 4
+    assert set(validation_seeds) == {VALIDATION_SEEDS[0]}
+    assert not set(validation_seeds) & set(TEST_SEEDS)
+    assert any(not during for during, _ in seeds)  # the training city was reset too
