@@ -161,7 +161,9 @@ def test_policy_inspect_end_to_end_on_the_tiny_recording(
         ("flat", "flat_ppo.zip: not a readable HPPO policy"),
         ("no_data", "--data {tmp}/nowhere: not a folder"),
         ("split_alone", "--split chooses frames of --data ROOT"),
-        ("five_links", "configured M=5, K=2"),
+        ("five_links", "configured M=5, K=2, power levels [23, 10.5, -100] dBm (its flat "
+         "state fixes M"),
+        ("three_rbs", "trained for M up to 4 (set network: any M), K=2"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(case, fragment, tmp_path, capsys):
@@ -172,10 +174,15 @@ def test_bad_input_is_one_line_exit_2(case, fragment, tmp_path, capsys):
         argv += ["--data", str(tmp_path / "nowhere")]
     if case == "split_alone":
         argv += ["--split", "val"]
-    if case == "five_links":
+    if case == "five_links":  # an MLP's flat state fixes M (a set network runs at any M)
+        HPPOAgent(D, M, K, P, HPPOConfig(hidden_sizes=(8,))).save(tmp_path / "mlp.pt")
         (tmp_path / "five.toml").write_text("[channel]\nnum_links = 5\n")
-        argv = ["policy", "inspect", "--policy", str(DEFAULT_POLICY)]
+        argv = ["policy", "inspect", "--policy", str(tmp_path / "mlp.pt")]
         argv += ["--config", str(tmp_path / "five.toml")]
+    if case == "three_rbs":
+        (tmp_path / "three.toml").write_text("[channel]\nnum_rbs = 3\n")
+        argv = ["policy", "inspect", "--policy", str(DEFAULT_POLICY)]
+        argv += ["--config", str(tmp_path / "three.toml")]
     code = main(argv)
     lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert code == 2 and len(lines) == 1, lines

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from racooper_sumo.cli.arguments import (
@@ -48,11 +49,13 @@ def _cmd_policy_inspect(args: argparse.Namespace) -> int:
 
     try:
         agent, spec = load_hppo_policy(args.policy)
-        check_spec(
+        note = check_spec(
             spec, config.channel, str(args.policy), "pass a --config with its M, K and levels"
         )
     except ValueError as exc:
         raise ValueError(f"--policy {exc}") from None
+    if note is not None:
+        print(f"racooper-sumo: note: {note}", file=sys.stderr)
     source, indices, where = "live", None, f"live SUMO on {BUNDLED_NET.name}"
     if args.data is not None:
         from racooper_sumo.perception.v2xsim import V2XSimDataset

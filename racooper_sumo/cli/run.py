@@ -44,6 +44,8 @@ def _learned_methods(args: argparse.Namespace, config: SimConfig, methods: list[
         if methods is not None and name in methods:
             raise ValueError(f"--methods {name}: {why}")
         print(f"racooper-sumo: note: {name} left out: {why}", file=sys.stderr)
+    for note in learned.notes.values():
+        print(f"racooper-sumo: note: {note}", file=sys.stderr)
     if methods is not None:
         for name in ("racooper", "flat_ppo"):
             if name in methods and name not in learned.factories:

@@ -32,7 +32,7 @@ from torch import nn
 from racooper_sumo.config import ConfigError
 from racooper_sumo.io import torch_save_atomic
 from racooper_sumo.rl.allocators import NO_RB, Allocation
-from racooper_sumo.rl.networks import NETWORKS, build_networks, power_level_state
+from racooper_sumo.rl.networks import NETWORKS, build_networks, links_of_state, power_level_state
 from racooper_sumo.rl.vector import EnvDims, dims_from_spaces
 
 CHECKPOINT_FORMAT = "racooper-hppo"
@@ -163,8 +163,8 @@ class PPOLevel(nn.Module):
         )
 
     def logits(self, state: torch.Tensor) -> torch.Tensor:
-        """Shape [N, M, C]."""
-        return self.actor(state).view(-1, self.num_links, self.num_choices)
+        """Shape [N, M, C] (M of the state: a set network reads any)."""
+        return self.actor(state).view(len(state), -1, self.num_choices)
 
     def value(self, state: torch.Tensor) -> torch.Tensor:
         """Shape [N]."""
@@ -215,8 +215,9 @@ class HPPOAgent(nn.Module):
         self.env_steps = 0
         self.env_resets = 0
         self.env_spec: dict[str, Any] | None = None
-        """What the policy was trained for (M, K, power levels, observation layout), stored
-        in its checkpoints (`rl.policies.spec_record`); None where unknown."""
+        """What the policy was trained for (M, K, power levels, observation layout, the most
+        links and the mix of M it was trained over), stored in its checkpoints
+        (`rl.policies.spec_record`); None where unknown."""
         self._in_flight: Any = None
         """The learner's episodes in flight between its calls (`rl.ppo.InFlight`), None
         until it first runs."""
@@ -236,19 +237,41 @@ class HPPOAgent(nn.Module):
         """The sizes the agent was built for."""
         return EnvDims(self.obs_dim, self.num_links, self.num_rbs, self.num_powers)
 
+    @property
+    def any_links(self) -> bool:
+        """Whether its networks read a state of any M (``"set"``), not only its own M."""
+        return self.config.network == "set"
+
+    def links_of(self, obs_dim: int) -> int:
+        """M of observations s_eta of ``obs_dim`` values this agent can act on: its own M,
+        or for a set network any M; ValueError otherwise."""
+        if obs_dim == self.obs_dim:
+            return self.num_links
+        if self.any_links:
+            try:
+                return links_of_state(obs_dim, self.num_rbs, power_level=False)
+            except ValueError as exc:
+                raise ValueError(f"obs of {obs_dim} values: {exc}") from None
+        raise ValueError(
+            f"obs has {obs_dim} values; this {self.config.network} agent reads [N, "
+            f"{self.obs_dim}] (M={self.num_links}: its flat state fixes M)"
+        )
+
     @torch.no_grad()
     def act(self, obs: np.ndarray, greedy: bool = False) -> np.ndarray:
-        """Actions [N, 2M] (RBs, then power indices) for observations s_eta [N, D].
+        """Actions [N, 2M] (RBs, then power indices) for observations s_eta [N, D]: D of
+        the agent's own M, or, for a set network, of any M (`links_of`).
 
         ``greedy``: argmax of both levels, the paper's evaluation. Otherwise both levels sample,
         drawing from the agent's own generator (which advances the training stream).
         """
         obs = np.asarray(obs, dtype=np.float32)
-        if obs.ndim != 2 or obs.shape[1] != self.obs_dim:
+        if obs.ndim != 2:
             raise ValueError(
                 f"obs has shape {obs.shape}; expected [N, {self.obs_dim}] (add a leading axis "
                 "for a single observation)"
             )
+        self.links_of(obs.shape[1])
         s_eta = torch.from_numpy(obs)
         rb_logits = self.rb_level.logits(s_eta)
         rb = rb_logits.argmax(-1) if greedy else sample(rb_logits, self.generator)
@@ -366,7 +389,7 @@ class HPPOAllocator:
         self, obs_vector: np.ndarray, link_mask: np.ndarray | None = None
     ) -> Allocation:
         action = self.agent.act(np.asarray(obs_vector, dtype=np.float32)[None], greedy=True)[0]
-        num_links = self.agent.num_links
+        num_links = len(action) // 2  # the observation's M (a set network reads any)
         rb_index, power_index = action[:num_links], action[num_links:]
         if link_mask is not None:
             rb_index = np.where(np.asarray(link_mask, dtype=bool), rb_index, NO_RB)

@@ -24,10 +24,10 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from racooper_sumo.config import SimConfig
+from racooper_sumo.rl.networks import links_of_state
 
 
 class GreedyPolicy(Protocol):
-    num_links: int
     num_rbs: int
 
     def act(self, obs: np.ndarray, greedy: bool = False) -> np.ndarray: ...
@@ -105,9 +105,11 @@ def inspect_policy(
     power_levels_dbm: Sequence[float],
     seed: int = 0,
 ) -> PolicyInspection:
-    """The figures of the module docstring for ``policy`` (greedy) on ``states`` [S, D]."""
-    m, k = policy.num_links, policy.num_rbs
+    """The figures of the module docstring for ``policy`` (greedy) on ``states`` [S, D], of
+    the M that D gives (a set network acts at any M)."""
     states = np.asarray(states, dtype=np.float32)
+    k = policy.num_rbs
+    m = links_of_state(states.shape[1], k, power_level=False)
     present = link_mask(states, m, k)
     actions = policy.act(states, greedy=True)
     rb, power = actions[:, :m], actions[:, m:]

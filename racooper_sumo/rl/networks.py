@@ -18,7 +18,10 @@ adds the one-hot of RB_m and the number of present links on each RB), a per-link
 shared by all links, :data:`SET_BLOCKS` residual blocks of masked self-attention over the
 present links, then a per-link head giving that link's C logits (actor), or mean and max
 pooling over the present links and an MLP to one value (critic). The actor is permutation-
-equivariant over links and the critic invariant, up to floating-point rounding.
+equivariant over links and the critic invariant, up to floating-point rounding. None of its
+weights depends on M: it reads a state of any M (`links_of_state`), and a padded slot changes
+nothing on the present links (attention and pooling leave it out), so its present links' outputs
+at M slots equal those at M' > M slots with the extra slots padded, up to rounding.
 """
 
 from __future__ import annotations
@@ -101,32 +104,67 @@ def set_state_dim(num_links: int, num_rbs: int, power_level: bool) -> int:
     return obs_dim + (num_links * num_rbs if power_level else 0)
 
 
+def links_of_state(width: int, num_rbs: int, power_level: bool) -> int:
+    """M of a state of ``width`` values (s_eta: 3M + MK + 1; s_p: 3M + 2MK + 1); ValueError
+    for a width no M gives."""
+    per_link = 3 + num_rbs * (2 if power_level else 1)
+    links, rest = divmod(width - 1, per_link)
+    if rest or links < 1:
+        name = "s_p: 3M + 2MK + 1" if power_level else "s_eta: 3M + MK + 1"
+        raise ValueError(
+            f"a state of {width} values fits no number of links M at K={num_rbs} ({name} "
+            "values, the layout of rl.env)"
+        )
+    return links
+
+
+def link_feature_index(num_links: int, num_rbs: int, power_level: bool) -> torch.Tensor:
+    """Where each link's features sit in a state of M links: int64 [M, F] (`LinkFeatures`)."""
+    m, k = num_links, num_rbs
+    obs_dim = set_state_dim(m, k, power_level=False)
+    rows = []
+    for link in range(m):
+        row = [link, *range(m + link * k, m + (link + 1) * k), m + m * k + link]
+        row += [2 * m + m * k + link, obs_dim - 1]
+        if power_level:
+            row += range(obs_dim + link * k, obs_dim + (link + 1) * k)
+        rows.append(row)
+    return torch.tensor(rows)
+
+
 class LinkFeatures(nn.Module):
-    """Per-link features of a flat state [N, S] -> [N, M, F], and the present links [N, M].
+    """Per-link features of a flat state [N, S] -> [N, M, F], and the present links [N, M],
+    for a state of any M (read from S, `links_of_state`).
 
     F = K + 4 at the RB level: ``[alpha_m, fading_m (K), v_m, mask_m, t/T]``; the power level
-    adds the one-hot of RB_m (K) and the number of present links on each RB (K)."""
+    adds the one-hot of RB_m (K) and the number of present links on each RB (K). ``num_links``
+    is the M whose index is built first (the one trained at); others are built when met."""
 
     def __init__(self, num_links: int, num_rbs: int, power_level: bool) -> None:
         super().__init__()
-        m, k = num_links, num_rbs
-        obs_dim = set_state_dim(m, k, power_level=False)
-        rows = []
-        for link in range(m):
-            row = [link, *range(m + link * k, m + (link + 1) * k), m + m * k + link]
-            row += [2 * m + m * k + link, obs_dim - 1]
-            if power_level:
-                row += range(obs_dim + link * k, obs_dim + (link + 1) * k)
-            rows.append(row)
-        # One gather reads every link's features; not saved with the weights.
-        self.register_buffer("index", torch.tensor(rows), persistent=False)
+        k = num_rbs
+        # One gather reads every link's features; one index a state width, not saved with
+        # the weights (they do not depend on M).
+        self._index = {
+            set_state_dim(num_links, k, power_level): link_feature_index(num_links, k, power_level)
+        }
         self.mask_column = k + 2  # mask_m's place in a row
         self.power_level = power_level
         self.num_rbs = k
         self.out_features = k + 4 + (2 * k if power_level else 0)
 
+    def index_for(self, width: int) -> torch.Tensor:
+        """The gather index of a state of ``width`` values. Shape [M, F]."""
+        index = self._index.get(width)
+        if index is None:
+            links = links_of_state(width, self.num_rbs, self.power_level)
+            index = self._index[width] = link_feature_index(
+                links, self.num_rbs, self.power_level
+            )
+        return index
+
     def forward(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        features = state[:, self.index]
+        features = state[:, self.index_for(state.shape[1])]
         present = features[..., self.mask_column] > 0.5
         if self.power_level:
             one_hot = features[..., -self.num_rbs :]

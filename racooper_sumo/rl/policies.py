@@ -71,19 +71,38 @@ class PolicySpec(NamedTuple):
     """What a learned policy was trained for: its action space and observation layout."""
 
     num_links: int
-    """M."""
+    """M of its networks' shapes (a set network's weights run at any M)."""
     num_rbs: int
     """K."""
     power_levels_dbm: tuple[float, ...]
     """The levels its power indices stand for (P = their count)."""
     observation: str
-    """Layout name of its observation (`rl.env.OBSERVATION_LAYOUT`)."""
+    """Layout name of its observation (`rl.env.OBSERVATION_LAYOUT`): what each link's
+    features are and how they are normalised."""
     recorded: bool
     """False where the file predates the record and the spec was inferred from its shapes."""
+    any_links: bool = False
+    """True for a set network, which reads each link's features and runs at any M; False for
+    a flat state (network ``mlp``, flat PPO), tied to its own M."""
+    max_links: int | None = None
+    """The most links it was trained at (``max_links`` in the file; a file without it: its M)."""
+    rate_model: str | None = None
+    """The link abstraction it was trained under (`config.ChannelConfig.rate_model`), None
+    where the file does not say."""
 
-    def describe(self) -> str:
+    @property
+    def trained_max_links(self) -> int:
+        """The most links it met in training."""
+        return self.max_links if self.max_links is not None else self.num_links
+
+    def describe(self, any_links: bool | None = None) -> str:
         levels = ", ".join(f"{p:g}" for p in self.power_levels_dbm)
-        return f"M={self.num_links}, K={self.num_rbs}, power levels [{levels}] dBm"
+        links = (
+            f"M up to {self.trained_max_links} (set network: any M)"
+            if (self.any_links if any_links is None else any_links)
+            else f"M={self.num_links}"
+        )
+        return f"{links}, K={self.num_rbs}, power levels [{levels}] dBm"
 
 
 def config_spec(channel: ChannelConfig) -> PolicySpec:
@@ -94,24 +113,39 @@ def config_spec(channel: ChannelConfig) -> PolicySpec:
         tuple(float(p) for p in channel.power_levels_dbm),
         OBSERVATION_LAYOUT,
         True,
+        rate_model=channel.rate_model,
     )
 
 
-def spec_record(channel: ChannelConfig) -> dict:
-    """The spec as plain values, stored beside a policy's weights when it is saved."""
+def spec_record(channel: ChannelConfig, links_mix: Sequence[int] | None = None) -> dict:
+    """The spec as plain values, stored beside a policy's weights when it is saved:
+    ``max_links`` is the most links it is trained at (``channel.num_links``), ``links_mix``
+    the numbers of link slots its training episodes were drawn from (`rl.env`), [M] without
+    a mix."""
     spec = config_spec(channel)
     return {
         "num_links": spec.num_links,
         "num_rbs": spec.num_rbs,
         "power_levels_dbm": list(spec.power_levels_dbm),
         "observation": spec.observation,
+        "max_links": spec.num_links,
+        "links_mix": [int(m) for m in (links_mix or (spec.num_links,))],
+        "rate_model": spec.rate_model,
     }
 
 
-def _spec_from(record: dict | None, num_links: int, num_rbs: int, num_powers: int, obs_dim: int):
+def _spec_from(
+    record: dict | None,
+    num_links: int,
+    num_rbs: int,
+    num_powers: int,
+    obs_dim: int,
+    any_links: bool = False,
+):
     """The stored spec, or, for files saved before it was stored, one inferred from the
     network's shapes: their power levels are Table I's (every shipped policy was trained with
-    them), their observation the one layout there was."""
+    them), their observation the one layout there was. A file without ``max_links`` was
+    trained at its own M."""
     inferred_obs = 3 * num_links + num_links * num_rbs + 1
     if record is None:
         levels = ChannelConfig().power_levels_dbm
@@ -120,13 +154,19 @@ def _spec_from(record: dict | None, num_links: int, num_rbs: int, num_powers: in
                 f"network shapes (obs {obs_dim}, M={num_links}, K={num_rbs}, P={num_powers}) "
                 "match no known observation layout"
             )
-        return PolicySpec(num_links, num_rbs, tuple(levels), OBSERVATION_LAYOUT, False)
+        return PolicySpec(
+            num_links, num_rbs, tuple(levels), OBSERVATION_LAYOUT, False, any_links
+        )
+    max_links = record.get("max_links")
     spec = PolicySpec(
         int(record["num_links"]),
         int(record["num_rbs"]),
         tuple(float(p) for p in record["power_levels_dbm"]),
         str(record["observation"]),
         True,
+        any_links,
+        int(max_links) if max_links is not None else None,
+        record.get("rate_model"),
     )
     if (spec.num_links, spec.num_rbs, len(spec.power_levels_dbm)) != (
         num_links,
@@ -143,12 +183,15 @@ def check_spec(
     what: str,
     fix: str = "train one for this configuration (`racooper-sumo train`) or leave the method "
     "out of --methods",
-) -> None:
-    """Refuse a policy trained for another M, K, power levels or observation layout; the
-    message ends with ``fix``."""
+) -> str | None:
+    """Refuse a policy whose per-link features (observation layout), K or power levels differ
+    from ``channel``'s, or, for a flat state (network ``mlp``, flat PPO), whose M does; the
+    message ends with ``fix``. A set network runs at any M: returns a note where ``channel``
+    has more links than it was trained at, or another rate model than it records; else None.
+    """
     wanted = config_spec(channel)
     same = (
-        spec.num_links == wanted.num_links
+        (spec.any_links or spec.num_links == wanted.num_links)
         and spec.num_rbs == wanted.num_rbs
         and len(spec.power_levels_dbm) == len(wanted.power_levels_dbm)
         and np.allclose(spec.power_levels_dbm, wanted.power_levels_dbm)
@@ -160,9 +203,30 @@ def check_spec(
             if spec.observation != wanted.observation
             else ""
         )
-        raise ValueError(
-            f"{what}: trained for {spec.describe()}, configured {wanted.describe()}{layouts}; {fix}"
+        flat = (
+            " (its flat state fixes M; a set network runs at any M)"
+            if not spec.any_links and spec.num_links != wanted.num_links
+            else ""
         )
+        raise ValueError(
+            f"{what}: trained for {spec.describe()}, configured "
+            f"{wanted.describe(any_links=False)}{layouts}{flat}; {fix}"
+        )
+    notes = []
+    if wanted.num_links > spec.trained_max_links:
+        notes.append(
+            f"trained at up to M={spec.trained_max_links} links, run at M={wanted.num_links}: "
+            "its set network reads any M, but these states hold more links than it met in "
+            f"training (train over a mix of M: `racooper-sumo train --links "
+            f"{spec.trained_max_links},{wanted.num_links}` on a recording of "
+            f"{wanted.num_links} slots)"
+        )
+    if spec.rate_model is not None and spec.rate_model != wanted.rate_model:
+        notes.append(
+            f"trained under rate model {spec.rate_model}, run under {wanted.rate_model} (the "
+            "same state layout, other rates)"
+        )
+    return f"{what}: {'; '.join(notes)}" if notes else None
 
 
 def load_hppo_policy(path: Path) -> tuple[HPPOAgent, PolicySpec]:
@@ -170,7 +234,12 @@ def load_hppo_policy(path: Path) -> tuple[HPPOAgent, PolicySpec]:
     try:
         agent = HPPOAgent.load(path)
         spec = _spec_from(
-            agent.env_spec, agent.num_links, agent.num_rbs, agent.num_powers, agent.obs_dim
+            agent.env_spec,
+            agent.num_links,
+            agent.num_rbs,
+            agent.num_powers,
+            agent.obs_dim,
+            agent.any_links,
         )
     except Exception as exc:  # torch raises unpickling, runtime, EOF and zip errors alike
         raise ValueError(
@@ -228,6 +297,9 @@ class LearnedMethods(NamedTuple):
     """Factories of the learned methods that can run under the configuration."""
     left_out: dict[str, str]
     """Method -> why it cannot (a shipped policy trained for another configuration)."""
+    notes: dict[str, str]
+    """Method -> what a user should know of a policy that runs (`check_spec`'s note: a set
+    network run at more links than it was trained at, another rate model)."""
 
 
 def load_learned(
@@ -241,10 +313,12 @@ def load_learned(
     A path given explicitly must exist and be a policy of its kind (ValueError naming its
     option otherwise). With ``channel``, each policy's spec is checked against it: a mismatch
     is an error for a file given explicitly and a ``left_out`` entry for a shipped one; a
-    shipped file that is absent is simply not offered.
+    shipped file that is absent is simply not offered; a policy that runs with a note (a set
+    network beyond the M it was trained at) has it in ``notes``.
     """
     factories: dict[str, Callable[[], Allocator]] = {}
     left_out: dict[str, str] = {}
+    notes: dict[str, str] = {}
     for name, option, given, default, loader in (
         (RACooperAllocator.name, "--policy", policy_path, DEFAULT_POLICY, load_hppo_policy),
         (FlatPPOAllocator.name, "--flat-policy", flat_path, DEFAULT_FLAT_POLICY, load_flat_policy),
@@ -261,18 +335,19 @@ def load_learned(
             continue
         try:
             policy, spec = loader(path)
-            if channel is not None:
-                check_spec(spec, channel, f"{name} policy {path}")
+            note = None if channel is None else check_spec(spec, channel, f"{name} policy {path}")
         except ValueError as exc:
             if given is not None:
                 raise ValueError(f"{option} {exc}") from None
             left_out[name] = str(exc)
             continue
+        if note is not None:
+            notes[name] = note
         if name == RACooperAllocator.name:
             factories[name] = lambda agent=policy: RACooperAllocator(agent)
         else:
             factories[name] = lambda model=policy: FlatPPOAllocator(model)
-    return LearnedMethods(factories, left_out)
+    return LearnedMethods(factories, left_out, notes)
 
 
 def learned_allocators(
