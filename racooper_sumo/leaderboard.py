@@ -481,6 +481,11 @@ def markdown_page(
         f"- command: `{command}`",
         f"- date: {date}",
     ]
+    shipped = board.rows[board.rows["source"] == "reference"] if len(board.rows) else board.rows
+    if len(shipped):
+        made = ", ".join(sorted(set(shipped["made"].astype(str))))
+        codes = ", ".join(f"`{c}`" for c in sorted(set(shipped["code_digest"].astype(str))))
+        lines.append(f"- reference rows: made {made} with code digest(s) {codes}")
     best = board.table["best_heuristic"].iloc[0] if len(board.table) else ""
     if best:
         lines.append(f"- best heuristic: `{best}` (highest mean AP@0.5 of {', '.join(HEURISTICS)})")
