@@ -109,9 +109,9 @@ class Task:
         """The shipped file of `policy`, or None."""
         if self.policy is None:
             return None
-        from racooper_sumo.rl.policies import PACKAGE_DATA
-
-        return PACKAGE_DATA / self.policy
+        # The package's data folder (rl.policies.PACKAGE_DATA), read without importing rl:
+        # the package's __init__ imports this module to register the gymnasium ids.
+        return Path(str(resources.files("racooper_sumo") / "data")) / self.policy
 
     @property
     def env_id(self) -> str:
