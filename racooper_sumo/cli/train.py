@@ -56,7 +56,7 @@ TRAIN_READS = (
     reads(
         "train --data",
         TRAIN_OPTIONS + " data envs env_workers encodings val_every val_frames test_frames "
-        "resume weights entropy_coef reward preset hppo",
+        "resume weights entropy_coef reward preset hppo links",
         "a recording brings its own traffic and RSU",
         refused="cities backend ray_address",
     ),
@@ -99,6 +99,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
     mode = _train_mode(args, config)
     if mode is not None:  # else neither --data nor a city: refused below, naming --data
         refuse_unread(args, mode, TRAIN_READS)
+    if args.links is not None:  # the envs' M: the mix's largest
+        from racooper_sumo.config import with_overrides
+
+        config = with_overrides(config, {"channel": {"num_links": max(args.links)}})
     hppo = _hppo_config(args, config.seed)
     log_dir = args.log_dir or Path("runs") / args.algo
     out = args.out or log_dir / ("flat_ppo.zip" if args.algo == "flat_ppo" else "racooper_hppo.pt")
@@ -150,6 +154,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from racooper_sumo.rl.train import train_racooper
 
     dataset, split, _ = load_split(args, config)
+    if args.links is not None and max(args.links) > dataset.num_cavs:
+        raise ValueError(
+            f"--links {','.join(map(str, args.links))}: {args.data} holds {dataset.num_cavs} "
+            f"CAV slots a frame, so slots past {dataset.num_cavs} would stay empty; record at "
+            f"channel.num_links = {max(args.links)}, or pass numbers up to {dataset.num_cavs}"
+        )
     if args.algo == "flat_ppo":
         from racooper_sumo.rl.flat_ppo import train_flat_ppo
 
@@ -190,9 +200,23 @@ def _cmd_train(args: argparse.Namespace) -> int:
         detector_path=args.weights,
         env_workers=env_workers,
         encodings=encodings,
+        links_mix=args.links,
     )
     print(f"trained {agent.episodes_done} episodes; wrote {out}; logs in {log_dir}")
     return 0
+
+
+def link_mix(text: str) -> tuple[int, ...]:
+    """``--links 4,8,16``: sorted distinct whole numbers >= 1."""
+    try:
+        values = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: pass whole numbers of link slots separated by commas, e.g. 4,8,16"
+        ) from None
+    if any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: every number of link slots must be >= 1")
+    return tuple(sorted(set(values)))
 
 
 FLAT_PPO_ENVS = 10
@@ -410,6 +434,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         choices=("large_batch", "paper"),
         default="large_batch",
         help="HPPO hyper-parameters: large_batch (shipped policy) or paper (Table II as written)",
+    )
+    train.add_argument(
+        "--links",
+        type=link_mix,
+        metavar="M1,M2,..",
+        help="HPPO on a recording: train over a mix of M: the envs get the largest M of link "
+        "slots (channel.num_links) and each episode opens the first m of them, m drawn from "
+        "the list (a recording's slots as recorded: record at the largest M); the policy file "
+        "records the mix. Default: every episode at channel.num_links",
     )
     train.add_argument(
         "--hppo",

@@ -13,6 +13,13 @@ Reward (Eq. 21): lambda_rate sum_m R_m(t) [Mbit/s] + lambda_det (L_det before - 
 with both terms, unweighted, in ``info["reward_terms"]`` as ``rate`` and ``det_loss_drop``.
 ``terminated``: no CAV has anything left to send; ``truncated``: T steps done.
 
+A mix of M (``link_mix``, `train --links`): the env has M = ``channel.num_links`` slots and
+each episode opens only its first m of them, m drawn from the mix by the env's own stream (the
+seed's third child, apart from the frames' and the channel's, so an env without a mix draws
+what it always drew); the other slots are padded for that episode: no link, no CAV, no value,
+silent whatever the action (a recording's slots fill in order, so m open slots are the
+episode a recording of m slots would give, the channel's draws apart).
+
 Frame source: ``"live"`` runs SUMO (libsumo, one simulation per process) and the synthetic
 LiDARs, one SUMO period per episode; or a path to a recording / V2X-Sim copy, whose frames are
 played in order (frame i of a scene is SUMO period i), the voxelised frames cached and encoded
@@ -424,6 +431,28 @@ def frame_shares(length: int, total: int) -> list[tuple[int, int]]:
     return [((i * length) // total, 1) for i in range(total)]
 
 
+MIX_STREAM = 2
+"""Spawn key of the link mix's stream under an env's seed (0: frames, 1: channels)."""
+
+
+def check_link_mix(link_mix: Sequence[int] | None, num_links: int) -> tuple[int, ...] | None:
+    """``link_mix`` as sorted distinct whole numbers from 1 to ``num_links`` (None: none);
+    ValueError naming the bad value otherwise."""
+    if link_mix is None:
+        return None
+    values = list(link_mix)
+    bad = [
+        v for v in values
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or not 1 <= v <= num_links
+    ]  # fmt: skip
+    if not values or bad:
+        raise ValueError(
+            f"link mix {values}: pass whole numbers of open link slots from 1 to the env's "
+            f"M = channel.num_links = {num_links}"
+        )
+    return tuple(sorted({int(v) for v in values}))
+
+
 def periods_played_option(options: dict | None) -> int:
     """``options["periods_played"]`` of a reset: a whole number >= 0, 0 when absent."""
     played = (options or {}).get("periods_played", 0)
@@ -468,10 +497,14 @@ class BatchedRACooperEnv:
         detector=None,
         shard_of: tuple[int, int] | None = None,
         encodings: str | Path | None = None,
+        link_mix: Sequence[int] | None = None,
     ) -> None:
         self.config = config or SimConfig()
         config = self.config
         self.num_envs = num_envs
+        self.link_mix = check_link_mix(link_mix, config.channel.num_links)
+        """The numbers of open slots an episode draws from (`check_link_mix`), or None: every
+        slot open."""
         first, total = shard_of if shard_of is not None else (0, num_envs)
         if not 0 <= first <= total - num_envs:
             raise ValueError(
@@ -510,6 +543,8 @@ class BatchedRACooperEnv:
         )
         self.episode_return = np.zeros(num_envs)
         self.episode_length = np.zeros(num_envs, dtype=np.int64)
+        self.open_links = np.full(num_envs, m, dtype=np.int64)
+        """Slots each env's episode opened (M without a mix). Shape [N]."""
 
     def reseed(self, seed: int, periods_played: int = 0) -> None:
         """Restart every random stream from ``seed`` (one SeedSequence). A recording's frame
@@ -550,25 +585,41 @@ class BatchedRACooperEnv:
             V2IChannel(config.channel, config.timing.substep_s, np.random.default_rng(seq))
             for seq in channel_seq.spawn(total)[first : first + self.num_envs]
         ]
+        # The seed's third child: spawn(2) above is its first two, so nothing else moves.
+        mix_seq = np.random.SeedSequence(seed, spawn_key=(MIX_STREAM,))
+        self._mix_rngs = [
+            np.random.default_rng(seq)
+            for seq in mix_seq.spawn(total)[first : first + self.num_envs]
+        ]
 
     def _start(self, env_ids: Sequence[int]) -> None:
         config = self.config
         channels, encoded, gts = [], [], []
         for env in env_ids:
             frame = self.sources[env].next()
+            mask, frame_encoded = frame.mask, frame.encoded
+            if self.link_mix is not None:
+                opened = int(self._mix_rngs[env].choice(self.link_mix))
+                self.open_links[env] = opened
+                mask = np.asarray(mask, dtype=bool) & (np.arange(len(mask)) < opened)
+                # The closed slots' features stay in the frame, never sent: a CAV's cells are
+                # read only once sent, and a padded slot never sends (`apply`).
+                frame_encoded = frame_encoded._replace(
+                    cav_mask=frame_encoded.cav_mask & torch.from_numpy(mask)
+                )
             channel = self.channels[env]
             channel.begin_period(
-                frame.ids, frame.x_m, frame.y_m, frame.speed_mps, frame.rsu_xy_m, frame.mask
+                frame.ids, frame.x_m, frame.y_m, frame.speed_mps, frame.rsu_xy_m, mask
             )
             channels.append(
                 draw_period_channel(
                     channel,
-                    frame.mask,
+                    mask,
                     config.timing.steps_per_period,
                     config.timing.substeps_per_step,
                 )
             )
-            encoded.append(frame.encoded)
+            encoded.append(frame_encoded)
             gts.append(frame.gt_boxes)
         # One source kind per env: recorded frames under max fusion are all sparse.
         if isinstance(encoded[0], SparseEncoding):

@@ -62,12 +62,14 @@ def worker_main(fd: int) -> None:
     conn = Connection(fd)
     env: BatchedRACooperEnv | None = None
     try:
-        num_envs, config, source, indices, seed, shard_of, encodings, *message = _recv(conn)
+        num_envs, config, source, indices, seed, shard_of, encodings, link_mix, *message = (
+            _recv(conn)
+        )
         try:
             detector = detector_from_message(message)
             env = BatchedRACooperEnv(
                 num_envs, config, source=source, indices=indices, seed=seed,
-                detector=detector, shard_of=shard_of, encodings=encodings,
+                detector=detector, shard_of=shard_of, encodings=encodings, link_mix=link_mix,
             )  # fmt: skip
             _send(conn, ("ok", (env.single_observation_space, env.single_action_space)))
         except Exception as exc:  # reported in the parent, which raises it
@@ -159,6 +161,7 @@ class ShardedRACooperEnv:
         seed: int | None = None,
         detector=None,
         encodings: str | Path | None = None,
+        link_mix: Sequence[int] | None = None,
     ) -> None:
         self._workers: list[_Worker] = []
         if not (isinstance(workers, int) and 1 <= workers <= num_envs):
@@ -186,7 +189,7 @@ class ShardedRACooperEnv:
                 worker.send(
                     (
                         size, self.config, Path(source), indices, seed, (first, num_envs),
-                        encodings, *detector_message(self.detector),
+                        encodings, link_mix, *detector_message(self.detector),
                     )
                 )  # fmt: skip
                 first += size
@@ -234,10 +237,14 @@ def training_env(
     detector_path: str | Path | None = None,
     indices: Sequence[int] | None = None,
     encodings: str | Path | None = None,
+    link_mix: Sequence[int] | None = None,
 ) -> BatchedRACooperEnv | ShardedRACooperEnv:
     """The training vector env: `BatchedRACooperEnv` in this process for one worker, else
-    its environments over ``workers`` processes."""
-    options = {"detector_path": detector_path, "indices": indices, "encodings": encodings}
+    its environments over ``workers`` processes (``link_mix``: `rl.env`'s mix of M)."""
+    options = {
+        "detector_path": detector_path, "indices": indices, "encodings": encodings,
+        "link_mix": link_mix,
+    }  # fmt: skip
     if workers == 1:
         return BatchedRACooperEnv(num_envs, config, source=source, **options)
     return ShardedRACooperEnv(num_envs, config, source, workers, **options)

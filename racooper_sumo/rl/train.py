@@ -8,6 +8,11 @@ each validation so ``resume`` continues where it stopped. Every block between tw
 starts from a reset of the environments seeded from (seed, block), and the checkpoint holds
 the agent's generator, optimizers and counters, so a resumed run gives the same weights as an
 uninterrupted one.
+
+A mix of M (``links_mix``, `train --links`): the envs have M = ``channel.num_links`` slots (the
+mix's largest) and each episode opens the first m of them, m drawn from the mix (`rl.env`);
+validation draws its episodes' m the same way, the same draws at every validation. The policy
+file records the mix and its largest M (``max_links``, `rl.policies.spec_record`).
 """
 
 from __future__ import annotations
@@ -87,13 +92,15 @@ def train_racooper(
     log: Callable[[str], None] = print,
     env_workers: int = 1,
     encodings: Path | None = None,
+    links_mix: Sequence[int] | None = None,
 ) -> HPPOAgent:
     """Train HPPO for ``episodes`` episodes; returns the agent (also saved at ``out``).
     ``hppo`` defaults to the shipped policy's preset (`rl.agent.DEFAULT_PRESET`).
     ``env_workers`` > 1 steps the training environments in as many processes
     (`rl.sharded`; the same seed gives the same weights at the same count). ``encodings``:
     a folder where the frames' sparse encodings are kept between runs
-    (`rl.encoding_store`; the same weights with or without it)."""
+    (`rl.encoding_store`; the same weights with or without it). ``links_mix``: the numbers
+    of open link slots the episodes draw from (see the module), None for every slot."""
     check_resume(log_dir, resume)
     train_env = training_env(
         num_envs,
@@ -103,6 +110,7 @@ def train_racooper(
         detector_path=detector_path,
         indices=train_indices,
         encodings=encodings,
+        link_mix=links_mix,
     )
     val_env = BatchedRACooperEnv(
         len(val_indices),
@@ -111,6 +119,7 @@ def train_racooper(
         detector=train_env.detector,
         indices=val_indices,
         encodings=encodings,
+        link_mix=links_mix,
     )
     try:
         return train_loop(
@@ -125,6 +134,7 @@ def train_racooper(
             hppo=hppo,
             resume=resume,
             log=log,
+            links_mix=links_mix,
         )
     finally:
         train_env.close()
@@ -137,6 +147,20 @@ def check_resume(log_dir: Path, resume: bool) -> None:
         raise ValueError(
             f"--resume: no training state {log_dir / 'training_state.pt'} to continue; run "
             "without --resume to start fresh, or pass the --log-dir of the run to continue"
+        )
+
+
+def check_resumed_mix(agent: HPPOAgent, links_mix: Sequence[int] | None) -> None:
+    """Refuse to resume a run over another mix of M than the one it was trained over."""
+    if agent.env_spec is None:
+        return
+    trained = [int(m) for m in agent.env_spec.get("links_mix", [agent.num_links])]
+    given = sorted({int(m) for m in links_mix}) if links_mix is not None else [agent.num_links]
+    if trained != given:
+        raise ValueError(
+            f"--links {','.join(map(str, given))}: the run resumed was trained over "
+            f"{','.join(map(str, trained))}; pass --links {','.join(map(str, trained))} to "
+            "continue it"
         )
 
 
@@ -155,13 +179,15 @@ def train_loop(
     before_validation: Callable[[], None] | None = None,
     after_validation: Callable[[], None] | None = None,
     val_seed: int = 1,
+    links_mix: Sequence[int] | None = None,
 ) -> HPPOAgent:
     """HPPO on the vector env ``train_env``, validated every ``val_every`` episodes on
     ``val_episodes`` greedy episodes of ``val_env`` (Random's return on the same as the
     reference). ``before_validation`` and ``after_validation`` run around each validation (a
     city closes the one SUMO there and starts the other: libsumo holds one simulation per
     process; the next block restarts the training city from its seed). Every
-    validation resets ``val_env`` with ``val_seed``."""
+    validation resets ``val_env`` with ``val_seed``. ``links_mix``: the mix of M the envs
+    draw from, recorded in the policy file."""
     from torch.utils.tensorboard import SummaryWriter
 
     state_path = log_dir / "training_state.pt"
@@ -169,6 +195,7 @@ def train_loop(
     log_dir.mkdir(parents=True, exist_ok=True)
     if resume:
         agent = HPPOAgent.load_training_state(state_path)
+        check_resumed_mix(agent, links_mix)
         log(f"resumed at episode {agent.episodes_done}")
     else:
         agent = HPPOAgent.from_spaces(
@@ -176,7 +203,7 @@ def train_loop(
             train_env.single_action_space,
             hppo or hppo_preset(DEFAULT_PRESET, seed=config.seed),
         )
-        agent.env_spec = spec_record(config.channel)
+        agent.env_spec = spec_record(config.channel, links_mix)
         for name in ("updates.csv", "validation.csv"):
             (log_dir / name).unlink(missing_ok=True)
     writer = SummaryWriter(str(log_dir / "tensorboard"))
