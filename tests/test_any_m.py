@@ -339,5 +339,8 @@ def test_the_shipped_policy_runs_live_at_more_links(links, penetration, tmp_path
     assert f"trained at up to M=4 links, run at M={links}" in result.stderr
     summary = pd.read_csv(tmp_path / "out" / "summary.csv")
     assert list(summary["method"]) == ["racooper", "random"]
-    episodes = pd.read_csv(tmp_path / "out" / "episodes.csv")
-    assert np.isfinite(episodes["ap50"]).all()
+    assert np.isfinite(summary["ap50"]).all()
+    episodes = pd.read_csv(tmp_path / "out" / "episodes.csv").set_index("method")
+    assert episodes.loc["racooper", "num_cavs"] > 4  # the policy served more than 4 links
+    served = episodes.loc["racooper", [f"delivered_cells_cav{m}" for m in range(links)]]
+    assert (served > 0).sum() > 4
