@@ -373,3 +373,70 @@ def summary_lines(table: pd.DataFrame) -> list[str]:
         f"{100 * choice.lead_ap50_ci95:.2f} AP@0.5; the target of 2 points is {target}"
     )
     return lines
+
+
+TASK_EPISODES = 60
+"""Live periods a seed of task ``crowded``'s test protocol, as the other single-RSU tasks'..."""
+TASK_EPISODES_LARGE_M = 20
+"""... except at M >= 12, where a period of every reference method costs 3-4 times the
+default's (the oracle's search above all; docs/crowding.md, "Cost")."""
+
+
+def task_episodes(point: CrowdingPoint) -> int:
+    """Periods a seed of the task's test protocol at ``point``."""
+    return TASK_EPISODES if point.num_links <= 8 else TASK_EPISODES_LARGE_M
+
+
+def task_toml(choice: Choice) -> str:
+    """The text of task ``crowded``'s file (racooper_sumo/tasks/crowded.toml) for the rule's
+    ``choice``: its point's overrides on the bundled intersection, the test protocol (seeds
+    0-9, `task_episodes`), every baseline, the yardsticks (the look-ahead where the sweep ran
+    it) and both bounds as reference methods, and how it was chosen."""
+    point = choice.point
+    yardsticks = [m for m in YARDSTICKS if m != "oracle_lookahead" or lookahead_affordable(point)]
+    methods = ", ".join(f'"{m}"' for m in (*HEURISTICS, *yardsticks, *BOUNDS))
+    overrides = point.overrides()
+    interval = "above 0" if choice.above_zero else "not above 0 (no point's was: the fallback)"
+    target = "meets" if choice.target_met else "falls short of"
+    episodes = task_episodes(point)
+    why = "" if episodes == TASK_EPISODES else " (a period costs 3-4 times the default's)"
+    description = (
+        f"a crowded RSU: M = {point.num_links} link slots, "
+        f"{100 * penetration(point.num_links):.0f}% connected, {point.bandwidth_mhz:g} MHz over "
+        f"K = {NUM_RBS} RBs, {point.period_ms} ms periods"
+    )
+    channel, traffic = overrides["channel"], overrides["traffic"]
+    lines = [
+        "# Task `crowded`: the point of `experiment crowding` that the rule committed before the",
+        '# sweep chose (docs/results.md, "Task `crowded`: the rule that chooses it";',
+        "# docs/crowding.md).",
+        "[task]",
+        f'description = "{description}"',
+        'net = "intersection"',
+        f"reference_methods = [{methods}]",
+        'notes = """',
+        "Chosen by the rule from the crowding sweep (seeds 600-604, 10 periods each): here",
+        f"{choice.yardstick} leads the best heuristic, {choice.best_heuristic}, by "
+        f"{100 * choice.lead_ap50:+.2f} +- {100 * choice.lead_ap50_ci95:.2f} AP@0.5",
+        f"(paired 95% t-interval, {interval}), which {target} the target of 2 points.",
+        "The connected share fills the slots: traffic.cav_penetration = min(1, 0.15 M / 4).",
+        "Every other value is the default. The test protocol runs "
+        f'{episodes} periods a seed{why}."""',
+        "",
+        "[protocol]",
+        "first_seed = 0",
+        "seeds = 10",
+        f"episodes = {episodes}",
+        "",
+        "[config.channel]",
+        f"num_links = {channel['num_links']}",
+        f"num_rbs = {channel['num_rbs']}",
+        f"bandwidth_hz = {channel['bandwidth_hz']}",
+        "",
+        "[config.traffic]",
+        f"cav_penetration = {traffic['cav_penetration']!r}",
+        "",
+        "[config.timing]",
+        f"period_ms = {overrides['timing']['period_ms']}",
+    ]
+    return "\n".join(lines) + "\n"

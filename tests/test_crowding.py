@@ -181,6 +181,8 @@ def test_experiment_crowding_end_to_end_writes_the_sweep_the_leads_and_the_choic
     assert (out / "crowding.png").stat().st_size > 0
     choice = (out / "crowding_choice.txt").read_text()
     assert "the rule chooses M" in choice
+    chosen = crowding.choose(leads.reset_index())
+    assert (out / "crowding_task.toml").read_text() == crowding.task_toml(chosen)
     assert "the rule chooses" in capsys.readouterr().out
 
 
@@ -196,3 +198,22 @@ def test_experiment_crowding_refuses_recorded_frames_and_another_reference(tmp_p
         err = capsys.readouterr().err
         assert err.startswith("racooper-sumo: error:") and word in err and "Traceback" not in err
     assert not (tmp_path / "o" / "crowding.csv").exists()
+
+
+@pytest.mark.parametrize("point", [CrowdingPoint(16, 3.0, 200), CrowdingPoint(4, 1.0, 100)])
+def test_the_task_file_of_a_choice_is_a_task_with_the_points_configuration(point, tmp_path):
+    from racooper_sumo.config import SimConfig, with_overrides
+    from racooper_sumo.tasks import parse_task
+
+    choice = crowding.Choice(point, 0.021, 0.004, "oracle", "max_value", True, True)
+    path = tmp_path / "crowded.toml"
+    path.write_text(crowding.task_toml(choice))
+    task = parse_task("crowded", path.read_text(), path)
+    assert task.config() == with_overrides(SimConfig(), point.overrides())
+    assert task.rsu_junction is None and task.net.name == "intersection.net.xml"
+    assert set(task.reference_methods) == set(crowding.METHODS) - (
+        set() if point.num_links <= crowding.LOOKAHEAD_MAX_LINKS else {"oracle_lookahead"}
+    )
+    assert task.protocol.seed_list == list(range(10))
+    assert task.protocol.episodes == (60 if point.num_links <= 8 else 20)
+    assert "+2.10 +- 0.40 AP@0.5" in task.notes and "meets the target" in task.notes

@@ -387,9 +387,13 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
     png = crowding.plot(frame, out / "crowding.png")
     lines = crowding.summary_lines(leads)
     summary = write_text_atomic("\n".join(lines) + "\n", out / "crowding_choice.txt")
+    written = [path.name, "crowding_summary.csv", "crowding_paired.csv", "crowding_leads.csv",
+               png.name, summary.name]  # fmt: skip
+    if not leads.empty:  # the task file of the rule's choice (racooper_sumo/tasks/crowded.toml)
+        task = crowding.task_toml(crowding.choose(leads))
+        written.append(write_text_atomic(task, out / "crowding_task.toml").name)
     print("\n".join(lines))
-    print(f"wrote {path}, crowding_summary.csv, crowding_paired.csv, crowding_leads.csv, {png}, "
-          f"{summary}")  # fmt: skip
+    print(f"wrote {', '.join(written)} in {out}")
     return 0
 
 
