@@ -6,7 +6,7 @@ allocating methods of a run, at each RSU of a city; the envs of training), every
 feature map F_m channel-last: M x N x C' float32 values, N the cells of the fusion map
 (``features.grid_cells_x x grid_cells_y``) and C' the values a cell carries
 (``features.values_per_cell``, channels x positions). That term dominates: at M = 100,000
-links it alone asks 838 GB. Counted, each in bytes (float32: 4 bytes a value):
+links it alone asks 838 GB an env. Counted, each in bytes (float32: 4 bytes a value):
 
 - ``period features``: E x M x N x C' x 4, F_m (`CollaborativePeriods.cav_features`);
 - ``fused map``: E x N x C' x 4, F_fused (and as much again for F_0 under attention fusion);

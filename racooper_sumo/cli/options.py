@@ -27,7 +27,8 @@ class Reads(NamedTuple):
     """The command as the user types it, e.g. ``experiment regime-map`` or ``run --data``."""
     options: frozenset[str]
     """Destinations (attributes of the parsed arguments) of the options it reads, those that
-    choose between the command's modes included (``run`` reads ``--data``: it is absent)."""
+    choose between the command's modes included (a live ``run`` reads ``--data``, to find it
+    absent)."""
     note: str = ""
     """Why the other options do nothing here, shown with a refusal."""
     refused: frozenset[str] = frozenset()
