@@ -15,14 +15,14 @@ import pytest
 
 from racooper_sumo import memory
 from racooper_sumo.cli import build_parser, main
-from racooper_sumo.cli.options import (
-    Reads,
+from racooper_sumo.cli.audit import (
     audit_markdown,
     declared_reads,
     options_of,
     subcommand_of,
     subcommands,
 )
+from racooper_sumo.cli.options import Reads
 from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.ranges import range_notes
 from racooper_sumo.rl.train import DEFAULT_POLICY
@@ -168,7 +168,7 @@ def test_the_audit_table_in_the_docs_holds_every_declared_row():
     missing = [row for row in audit_markdown(build_parser()).splitlines() if row not in page]
     assert not missing, (
         f"docs/cli.md: the option table lacks {missing[:3]}; paste "
-        "racooper_sumo.cli.options.audit_markdown(racooper_sumo.cli.build_parser()) there"
+        "racooper_sumo.cli.audit.audit_markdown(racooper_sumo.cli.build_parser()) there"
     )
 
 

@@ -6,8 +6,8 @@ each mode of one that reads different options (``run`` live or on ``--data``, ea
 any other option given on the command line, naming the option, the command and where the
 option is read instead. The parser records which options the command line gave
 (`track_given`), so an option typed at its default value is refused too where it is not read.
-docs/cli.md holds the table of every option against the commands that read or refuse it; a
-test walks the parser and fails on an option that no command reads.
+docs/cli.md holds the table of every option against the commands that read or refuse it
+(`cli.audit`); a test walks the parser and fails on an option that no command reads.
 """
 
 from __future__ import annotations
@@ -18,6 +18,10 @@ from typing import NamedTuple
 
 GIVEN = "_given_options"
 """Attribute of the parsed arguments: {dest: the option as typed, e.g. ``--x abc``}."""
+
+
+class UnreadOption(ValueError):
+    """An option given to a command that does not read it; the message is the one line."""
 
 
 class Reads(NamedTuple):
@@ -88,8 +92,6 @@ def given(args: argparse.Namespace) -> dict[str, str]:
 def refuse_unread(args: argparse.Namespace, mode: Reads, family: Sequence[Reads] = ()) -> None:
     """Refuse, in one line, the first option given that ``mode`` neither reads nor refuses
     itself; ``family``: the command's other modes, named in the fix where they read it."""
-    from racooper_sumo.cli.arguments import UsageError
-
     for dest, text in given(args).items():
         if dest in mode.options or dest in mode.refused:
             continue
@@ -99,7 +101,7 @@ def refuse_unread(args: argparse.Namespace, mode: Reads, family: Sequence[Reads]
         fix = f"drop {flag}"
         if elsewhere:
             fix += f" (it is read by {_listed(elsewhere)})"
-        raise UsageError(f"{text}: {mode.command} does not use {flag}{why}; {fix}")
+        raise UnreadOption(f"{text}: {mode.command} does not use {flag}{why}; {fix}")
 
 
 def _listed(commands: Iterable[str], most: int = 4) -> str:
@@ -113,69 +115,3 @@ def _listed(commands: Iterable[str], most: int = 4) -> str:
     if len(commands) <= most:
         return ", ".join(commands)
     return f"{', '.join(commands[:most])} and {len(commands) - most} more"
-
-
-def declared_reads() -> list[Reads]:
-    """Every `Reads` the command families declare: their ``*_READS`` tuples and each
-    experiment's (`cli.experiment.experiment_reads`)."""
-    from racooper_sumo.cli import COMMAND_FAMILIES, experiment
-
-    found: list[Reads] = []
-    for family in COMMAND_FAMILIES:
-        for name in sorted(vars(family)):
-            value = getattr(family, name)
-            if name.endswith("_READS") and isinstance(value, tuple):
-                found += [item for item in value if isinstance(item, Reads)]
-    from racooper_sumo.cli import build_parser
-
-    leaf = dict(subcommands(build_parser()))[("experiment",)]
-    names = next(a for a in leaf._actions if a.dest == "name").choices
-    return found + [experiment.experiment_reads(name) for name in names]
-
-
-def subcommands(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()):
-    """(command words, parser) of every subcommand of ``parser`` that runs something."""
-    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    if not subs:
-        yield path, parser
-        return
-    for action in subs:
-        for name, sub in action.choices.items():
-            yield from subcommands(sub, (*path, name))
-
-
-def options_of(parser: argparse.ArgumentParser) -> dict[str, argparse.Action]:
-    """{dest: action} of a subcommand's options (not ``-h``, not positional arguments)."""
-    return {
-        a.dest: a
-        for a in parser._actions
-        if a.option_strings and not isinstance(a, argparse._HelpAction)
-    }
-
-
-def subcommand_of(mode: Reads, paths: Iterable[tuple[str, ...]]) -> tuple[str, ...]:
-    """The subcommand ``mode`` belongs to: the longest of ``paths`` its command starts with."""
-    words = tuple(mode.command.split())
-    return max((p for p in paths if words[: len(p)] == p), key=len, default=())
-
-
-def audit_markdown(parser: argparse.ArgumentParser) -> str:
-    """The table of every subcommand's options against the modes that read and refuse them
-    (docs/cli.md, "Every option does something or is refused"): a mode by what follows the
-    subcommand (``--data``, an experiment's name), or the subcommand itself."""
-    modes = declared_reads()
-    leaves = dict(subcommands(parser))
-    lines = ["| command | option | read by | refused by |", "|---|---|---|---|"]
-    for path, sub in leaves.items():
-        name = " ".join(path)
-        own = [m for m in modes if subcommand_of(m, leaves) == path]
-        labels = {m.command: f"`{m.command[len(name) :].strip() or name}`" for m in own}
-        for dest, action in options_of(sub).items():
-            read = [labels[m.command] for m in own if dest in m.options]
-            refused = [labels[m.command] for m in own if dest not in m.options]
-            if len(own) == 1:
-                read, refused = ["yes"] * bool(read), ["yes"] * bool(refused)
-            cells = [", ".join(names) or "-" for names in (read, refused)]
-            flag = max(action.option_strings, key=len)
-            lines.append(f"| `{name}` | `{flag}` | {cells[0]} | {cells[1]} |")
-    return "\n".join(lines) + "\n"
