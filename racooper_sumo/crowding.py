@@ -280,7 +280,7 @@ def plot(frame: pd.DataFrame, png: Path, methods: Sequence[str] = METHODS) -> Pa
     fig, axes = plt.subplots(
         len(periods),
         len(bandwidths),
-        figsize=(3.6 * len(bandwidths), 2.8 * len(periods) + 1.2),
+        figsize=(max(3.6 * len(bandwidths), 9.0), 2.8 * len(periods) + 1.2),
         sharex=True,
         sharey=True,
         squeeze=False,
