@@ -72,6 +72,12 @@ class AllocationContext(NamedTuple):
     ``perception.sparse_confidence_threshold``) that it has not sent yet in this period: what
     it has left of its own, whatever the RSU already sees. Shape [M], int (0 for a padded
     slot). None where the environment does not count them (`max_features` then refuses)."""
+    budgets_after: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    """Ground-truth look-ahead, for the oracle only: maps joint actions (RB [N, M], power
+    index [N, M]) to the cells each link would send in this step (floor B_m(t), Eq. 13-14,
+    on the step's true sub-step channel, capped at what the link still has to send) [N, M].
+    Two actions of equal budgets have equal L_det after the step. None where the
+    environment offers none."""
 
 
 class Allocation(NamedTuple):
@@ -393,7 +399,294 @@ class MaxValueAllocator:
 
 
 ORACLE_MAX_JOINT_ACTIONS = 4096
-"""The oracle looks at every joint action; beyond this many ((K P)^M) it refuses to run."""
+"""The oracle looks at every joint action of every link slot while (K P)^M is at most this
+(1296 at the defaults), else at every joint action of the real links while (K P)^M_active
+is; beyond, it searches (`oracle_search`)."""
+
+ORACLE_TOLERANCE = 1e-9
+"""A move of `oracle_search` must lower L_det by more than this (L_det is about 0.1-1): below
+it the candidates' float32 heads do not tell two losses apart."""
+
+ORACLE_STARTS = 3
+"""Starts of `oracle_search`: the links of least L_det alone, each at its best (RB, power)."""
+
+ORACLE_IDLE_MOVES = 2
+"""Moves `oracle_search` makes past an action of no better candidate (to the best candidate
+not yet visited, as a tabu search does) before it stops: how it leaves a local optimum that
+one move cannot."""
+
+ORACLE_MAX_MOVES = 200
+"""Cap on the moves of each phase of `oracle_search` (each move strictly improves, so the
+search stops on its own well before: a handful of moves a link)."""
+
+
+def _loss_oracle_inputs(context: AllocationContext):
+    if context.det_loss_after is None:
+        raise ValueError(
+            "the oracle needs the ground-truth look-ahead (AllocationContext.det_loss_after); "
+            "run it through CollaborativePeriods (racooper-sumo run --methods oracle)"
+        )
+    return context.det_loss_after
+
+
+def _exhaustive_oracle(
+    context: AllocationContext, active: np.ndarray, count: int = 1
+) -> list[Allocation]:
+    """The joint action of least L_det after the step over every (RB, power) of the links
+    ``active`` (the others silent), ties to the highest sum rate on the decision-time CSI;
+    then up to ``count - 1`` more, one for each next least L_det (its highest sum rate)."""
+    num_links, num_rbs = context.gain_lin.shape
+    det_loss_after = _loss_oracle_inputs(context)
+    if active.size == num_links:
+        rates_bps, rb_index, power_index = joint_rates_bps(context)
+    else:
+        rb_active, power_active = joint_actions(active.size, num_rbs, len(context.power_levels_w))
+        rb_index = np.full((len(rb_active), num_links), NO_RB, dtype=np.int64)
+        power_index = np.zeros_like(rb_index)
+        rb_index[:, active], power_index[:, active] = rb_active, power_active
+        rates_bps = _rates(context, rb_index, power_index)
+    loss = np.asarray(det_loss_after(rb_index, power_index), dtype=np.float64)
+    rate = rates_bps.sum(axis=-1)
+    best = int(np.argmax(np.where(loss <= loss.min(), rate, -np.inf)))
+    chosen = [best]
+    for level in np.unique(loss[np.isfinite(loss) & (loss > loss[best])])[: count - 1]:
+        chosen.append(int(np.argmax(np.where(loss == level, rate, -np.inf))))
+    return [
+        _silence_padded(Allocation(rb_index[i].copy(), power_index[i].copy()), context.link_mask)
+        for i in chosen
+    ]
+
+
+def _rates(context: AllocationContext, rb_index: np.ndarray, power_index: np.ndarray):
+    """Rates [N, M] of joint actions [N, M] on the decision-time CSI (Eq. 10-12)."""
+    return link_rates_bps(
+        context.gain_lin[None],
+        rb_index,
+        context.power_levels_w[power_index],
+        context.noise_w,
+        context.rb_bandwidth_hz,
+        link=context.link,
+    )
+
+
+def _single_moves(
+    rb: np.ndarray, power: np.ndarray, links: np.ndarray, num_rbs: int, num_powers: int,
+    silent: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Joint actions [N, M] one change from (``rb``, ``power``) [M]: each link of ``links``
+    taking each (RB, power), and with ``silent`` going silent too (the unchanged action may
+    be among them)."""
+    choice_rb = np.repeat(np.arange(num_rbs), num_powers)
+    choice_power = np.tile(np.arange(num_powers), num_rbs)
+    if silent:
+        choice_rb = np.append(choice_rb, NO_RB)
+        choice_power = np.append(choice_power, 0)
+    moved = np.repeat(links, len(choice_rb))
+    rows = np.arange(len(moved))
+    out_rb = np.repeat(rb[None], len(moved), axis=0)
+    out_power = np.repeat(power[None], len(moved), axis=0)
+    out_rb[rows, moved] = np.tile(choice_rb, len(links))
+    out_power[rows, moved] = np.tile(choice_power, len(links))
+    return out_rb, out_power
+
+
+def _joining_moves(
+    rb: np.ndarray, power: np.ndarray, links: np.ndarray, num_rbs: int, num_powers: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint actions [N, M]: a link of ``links`` taking an (RB, power) while the links already
+    on that RB all fall silent, or while one of them changes its power (an RB changes hands,
+    or is shared anew, in one move)."""
+    taken_rb, taken_power = _single_moves(rb, power, links, num_rbs, num_powers, silent=False)
+    mover = np.repeat(links, num_rbs * num_powers)
+    rows = np.arange(len(mover))
+    target = taken_rb[rows, mover]
+    on_target = taken_rb == target[:, None]
+    on_target[rows, mover] = False
+    evict_rb = np.where(on_target, NO_RB, taken_rb)
+    keep = on_target.any(axis=1)
+    out_rb, out_power = [evict_rb[keep]], [taken_power[keep]]
+    row, other = np.nonzero(on_target)
+    for level in range(num_powers):
+        shared_power = taken_power[row].copy()
+        shared_power[np.arange(len(row)), other] = level
+        out_rb.append(taken_rb[row])
+        out_power.append(shared_power)
+    return np.concatenate(out_rb), np.concatenate(out_power)
+
+
+def _swaps(rb: np.ndarray, power: np.ndarray, links: np.ndarray):
+    """Joint actions [N, M]: every pair of ``links`` trading their (RB, power)."""
+    first, second = np.triu_indices(len(links), k=1)
+    i, j = links[first], links[second]
+    differ = (rb[i] != rb[j]) | (power[i] != power[j])
+    i, j = i[differ], j[differ]
+    rows = np.arange(len(i))
+    out_rb = np.repeat(rb[None], len(i), axis=0)
+    out_power = np.repeat(power[None], len(i), axis=0)
+    out_rb[rows, i], out_rb[rows, j] = rb[j], rb[i]
+    out_power[rows, i], out_power[rows, j] = power[j], power[i]
+    return out_rb, out_power
+
+
+def _unique_rows(rb: np.ndarray, power: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct joint actions among rows [N, M] of (``rb``, ``power``), in first order."""
+    _, first = np.unique(np.concatenate([rb, power], axis=1), axis=0, return_index=True)
+    first = np.sort(first)
+    return rb[first], power[first]
+
+
+def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation]:
+    """A joint action of low true L_det after the step, with O(M^2 K P) candidates a move
+    instead of (K P)^M: the oracle's search beyond the exhaustive range.
+
+    Its objective is the exhaustive oracle's: the least L_det among the actions that send
+    the most, i.e. whose budgets (`AllocationContext.budgets_after`) no other action covers
+    (at least as much on every link, more on one). Moves: a link's other RB, power or
+    silence; a link taking an RB with the links on it silenced, or with one of them at
+    another power; two links trading their (RB, power). From every link silent, each move
+    goes to a candidate covering the current action (the least L_det of them) while one
+    does, so the budgets grow; at an action no candidate covers, to the candidate of least
+    L_det while it is lower by more than `ORACLE_TOLERANCE`. It ends at an action covered
+    by none of its candidates with no better candidate, keeping the best such action seen
+    (the search never returns to an action already left). Last, the exhaustive oracle's
+    tie-break, locally: single-link changes to the same budgets (so the same L_det) that
+    raise the sum rate on the decision-time CSI. Against the exhaustive oracle on real
+    periods: tests/test_oracle_scaling.py.
+
+    Returns the action found, then up to ``count - 1`` others of its last batch, one for each
+    next least L_det (the look-ahead oracle's candidates).
+    """
+    det_loss_after = _loss_oracle_inputs(context)
+    budgets_after = context.budgets_after
+    if budgets_after is None:
+        raise ValueError(
+            "the oracle's search needs the ground-truth budgets "
+            "(AllocationContext.budgets_after); run it through CollaborativePeriods"
+        )
+    num_links, num_rbs = context.gain_lin.shape
+    num_powers = len(context.power_levels_w)
+    active = np.flatnonzero(context.link_mask)
+    rb = np.full(num_links, NO_RB, dtype=np.int64)
+    power = np.zeros(num_links, dtype=np.int64)
+    if active.size == 0:
+        return [Allocation(rb, power)]
+
+    def batch(rb: np.ndarray, power: np.ndarray, visited: set):
+        """The candidates one move from (rb, power) not yet visited, their budgets and
+        L_det after the step, the current action first."""
+        moves = (
+            _single_moves(rb, power, active, num_rbs, num_powers),
+            _joining_moves(rb, power, active, num_rbs, num_powers),
+            _swaps(rb, power, active),
+        )
+        cand_rb, cand_power = _unique_rows(
+            np.concatenate([m[0] for m in moves]), np.concatenate([m[1] for m in moves])
+        )
+        fresh = [
+            r.tobytes() + p.tobytes() not in visited
+            for r, p in zip(cand_rb, cand_power, strict=True)
+        ]
+        all_rb = np.concatenate([rb[None], cand_rb[fresh]])
+        all_power = np.concatenate([power[None], cand_power[fresh]])
+        return all_rb, all_power, *losses_of(all_rb, all_power)
+
+    def losses_of(all_rb: np.ndarray, all_power: np.ndarray):
+        """Budgets [N, M] and L_det [N] of joint actions, one look ahead per budget vector."""
+        budgets = budgets_after(all_rb, all_power)
+        _, first, inverse = np.unique(budgets, axis=0, return_index=True, return_inverse=True)
+        losses = det_loss_after(all_rb[first], all_power[first])
+        return budgets, np.asarray(losses, dtype=np.float64)[inverse.reshape(-1)]
+
+    def descend(rb: np.ndarray, power: np.ndarray, grow: bool):
+        """The local search from (rb, power): (loss, rb, power) of the best action that no
+        candidate covers, and its batch's others by loss. With ``grow``, until it first
+        meets an action no candidate covers it moves only to candidates covering the
+        current one (the start's links kept); else to the best candidate."""
+        visited: set = set()
+        seen: set = set()  # budget vectors of the actions visited
+        kept, others, idle = None, [], 0
+        for _ in range(ORACLE_MAX_MOVES):
+            visited.add(rb.tobytes() + power.tobytes())
+            all_rb, all_power, budgets, losses = batch(rb, power, visited)
+            seen.add(budgets[0].tobytes())
+            covering = (budgets[1:] >= budgets[0]).all(axis=1) & (budgets[1:] > budgets[0]).any(
+                axis=1
+            )
+            best = 1 + int(np.argmin(losses[1:])) if len(losses) > 1 else 0
+            if covering.any() and kept is None and grow:
+                best = 1 + int(np.argmin(np.where(covering, losses[1:], np.inf)))
+            if not covering.any():
+                if kept is None or losses[0] < kept[0] - ORACLE_TOLERANCE:
+                    kept, idle = (float(losses[0]), rb, power), 0
+                    levels, first = np.unique(losses[1:], return_index=True)
+                    useful = np.isfinite(levels) & (levels != losses[0])
+                    others = list(zip(levels[useful], all_rb[1 + first[useful]],
+                                      all_power[1 + first[useful]], strict=True))  # fmt: skip
+                if best == 0 or not np.isfinite(losses[best]):
+                    break
+                if not losses[best] < kept[0] - ORACLE_TOLERANCE:
+                    # Nothing better than the best kept: the best candidate of budgets not
+                    # met yet (one of the same budgets has the same loss and leads nowhere).
+                    idle += 1
+                    new = np.array([b.tobytes() not in seen for b in budgets])
+                    new[0] = False
+                    if idle > ORACLE_IDLE_MOVES or not np.isfinite(losses[new]).any():
+                        break
+                    best = int(np.argmin(np.where(new, losses, np.inf)))
+            rb, power = all_rb[best], all_power[best]
+        return kept, others
+
+    # Starts: the ORACLE_STARTS best first links (each alone, at its best RB and power).
+    first_rb, first_power = _single_moves(rb, power, active, num_rbs, num_powers, False)
+    _, first_losses = losses_of(first_rb, first_power)
+    starts: list[int] = []
+    for row in np.argsort(first_losses, kind="stable"):
+        link = int(np.flatnonzero(first_rb[row] != NO_RB)[0])
+        taken = any(first_rb[start, link] != NO_RB for start in starts)
+        if np.isfinite(first_losses[row]) and not taken and len(starts) < ORACLE_STARTS:
+            starts.append(int(row))
+    kept, others = None, []
+    for start in starts:
+        for grow in (False, True):
+            found, near = descend(first_rb[start], first_power[start], grow)
+            if found is not None and (kept is None or found[0] < kept[0] - ORACLE_TOLERANCE):
+                kept, others = found, near
+    if kept is None:
+        return [Allocation(rb, power)]
+    _, rb, power = kept
+    # Tie-break: of the single-link changes to the same budgets, the highest sum rate.
+    target = budgets_after(rb[None], power[None])[0]
+    rate = float(_rates(context, rb[None], power[None]).sum())
+    for _ in range(ORACLE_MAX_MOVES):
+        cand_rb, cand_power = _single_moves(rb, power, active, num_rbs, num_powers)
+        rates = _rates(context, cand_rb, cand_power).sum(axis=-1)
+        same = (budgets_after(cand_rb, cand_power) == target).all(axis=1)
+        eligible = same & (rates > rate * (1 + 1e-12))
+        if not eligible.any():
+            break
+        best = int(np.argmax(np.where(eligible, rates, -np.inf)))
+        rb, power, rate = cand_rb[best], cand_power[best], float(rates[best])
+    found = [(rb, power)] + [(r, p) for _, r, p in others[: count - 1]]
+    return [_silence_padded(Allocation(r.copy(), p.copy()), context.link_mask) for r, p in found]
+
+
+def oracle_candidates(
+    context: AllocationContext, count: int = 1, search: bool = False
+) -> list[Allocation]:
+    """The oracle's action first (exhaustive over every joint action while (K P)^M is at
+    most `ORACLE_MAX_JOINT_ACTIONS`, of every slot, else of the real links; beyond, or with
+    ``search``, `oracle_search`), then up to ``count - 1`` others, one for each next least
+    L_det after the step (each of highest sum rate of its loss, or first found)."""
+    _loss_oracle_inputs(context)
+    num_links, num_rbs = context.gain_lin.shape
+    choices = num_rbs * len(context.power_levels_w)
+    active = np.flatnonzero(context.link_mask)
+    if not search:
+        if choices**num_links <= ORACLE_MAX_JOINT_ACTIONS:
+            return _exhaustive_oracle(context, np.arange(num_links), count)
+        if choices**active.size <= ORACLE_MAX_JOINT_ACTIONS:
+            return _exhaustive_oracle(context, active, count)
+    return oracle_search(context, count)
 
 
 class OracleAllocator:
@@ -403,32 +696,22 @@ class OracleAllocator:
     A yardstick for how much any allocator can win by choosing who sends, not a method an RSU
     could run: it needs the ground truth and the channel of the coming 5 ms. Among actions of
     equal loss it takes the one of highest sum rate on the decision-time CSI (so, with nothing
-    left to send, it acts as Max Rate).
+    left to send, it acts as Max Rate). Exhaustive over every joint action while (K P)^M is at
+    most `ORACLE_MAX_JOINT_ACTIONS` (of every slot, else of the real links), else
+    `oracle_search` (greedy over links, then local improvement); ``search=True`` takes the
+    search at any size (`oracle_candidates`).
     """
 
     name = "oracle"
+
+    def __init__(self, search: bool = False) -> None:
+        self.search = search
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        if context.det_loss_after is None:
-            raise ValueError(
-                "the oracle needs the ground-truth look-ahead (AllocationContext.det_loss_after); "
-                "run it through CollaborativePeriods (racooper-sumo run --methods oracle)"
-            )
-        num_links, num_rbs = context.gain_lin.shape
-        actions = (num_rbs * len(context.power_levels_w)) ** num_links
-        if actions > ORACLE_MAX_JOINT_ACTIONS:
-            raise ValueError(
-                f"the oracle searches every joint action; (K P)^M = {actions} exceeds "
-                f"{ORACLE_MAX_JOINT_ACTIONS}; use fewer links, RBs or power levels"
-            )
-        rates_bps, rb_index, power_index = joint_rates_bps(context)
-        loss = np.asarray(context.det_loss_after(rb_index, power_index), dtype=np.float64)
-        best = int(np.argmax(np.where(loss <= loss.min(), rates_bps.sum(axis=-1), -np.inf)))
-        allocation = Allocation(rb_index[best].copy(), power_index[best].copy())
-        return _silence_padded(allocation, context.link_mask)
+        return oracle_candidates(context, 1, self.search)[0]
 
 
 BASELINES: dict[str, type] = {

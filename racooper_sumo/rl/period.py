@@ -237,6 +237,11 @@ class CollaborativePeriods:
         self.initial_gain = torch.zeros(e, m, *cells)
         self.last_head: HeadOutput | None = None
         self._value: np.ndarray | None = None  # v_m^t cache, cleared whenever the state moves
+        self._looked: list[dict[bytes, float]] = [{} for _ in range(e)]
+        """Per env, the L_det `det_loss_after` found for each budget vector at the current
+        step, cleared whenever the state moves."""
+        self._sendable_now: list[np.ndarray | None] = [None] * e
+        """Per env, `_sendable` at the current step, cleared with ``_looked``."""
         self._gain: tuple[torch.Tensor, torch.Tensor] | None = None
         """G_m^t [E, M, H, W] and v_m^t [E, M] as tensors, computed with ``_value``."""
 
@@ -365,6 +370,8 @@ class CollaborativePeriods:
         self.step_index[list(env_ids)] = 0
         self.carry[list(env_ids)] = 0.0
         self._value = None
+        for env in env_ids:
+            self._looked[env], self._sendable_now[env] = {}, None
 
     # -- what the allocators see -------------------------------------------------------
     @torch.no_grad()
@@ -410,6 +417,7 @@ class CollaborativePeriods:
                     det_loss_after=functools.partial(self.det_loss_after, env),
                     link=self.link,
                     own_untransmitted_cells=own_cells[env],
+                    budgets_after=functools.partial(self.budgets_after, env),
                 )
             )
         return contexts
@@ -430,18 +438,11 @@ class CollaborativePeriods:
         )
 
     @torch.no_grad()
-    def det_loss_after(self, env: int, rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
-        """L_det of ``env`` after its current step, were each joint action taken. [N].
-
-        The ground-truth look-ahead of the oracle: each action's rates on the step's true
-        sub-step gains give its budgets (Eq. 12-14, with the carried partial cell), capped at
-        the cells each link still has to send; only the distinct budget vectors that no other
-        sends at least as much on every link (the Pareto-maximal ones) are run through
-        selection, fusion, heads and the loss (Eq. 4-9, 3, 16). Every other action gets
-        ``inf``: it sends no more anywhere than some evaluated one, and with max fusion more
-        cells of the top gain rarely raise the loss, so the search keeps the best action in
-        practice while evaluating tens of maps instead of (K P)^M.
-        """
+    def budgets_after(self, env: int, rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
+        """The cells each link of ``env`` would send in its current step, were each joint
+        action (RB, power index [N, M]) taken: floor(B_m(t)) on the step's true sub-step
+        gains (Eq. 12-14, with the carried partial cell), capped at the cells of positive
+        gain the link has not sent yet. [N, M], float. The ground truth, for the oracle."""
         rb_index = np.asarray(rb_index, dtype=np.int64)
         power_index = np.asarray(power_index, dtype=np.int64)
         channel = self.channels[env]
@@ -455,19 +456,64 @@ class CollaborativePeriods:
             link=self.link,
         )  # [N, Ts, M]
         budget = np.floor(self._capacity(rates, axis=1) + self.carry[env])
-        state = self.selection
-        gain = gain_map(
-            state.cav_confidence_masked[env : env + 1],
-            request_map(self.rsu_confidence[env : env + 1]),
-        )[0]
-        sendable = ((gain > 0) & ~state.sent[env]).flatten(1).sum(dim=1).numpy()
-        budget = np.minimum(budget, sendable)
+        return np.minimum(budget, self._sendable(env))
+
+    def _sendable(self, env: int) -> np.ndarray:
+        """Cells of positive gain G_m^t (Eq. 5) each link of ``env`` has not sent. [M]."""
+        if self._sendable_now[env] is None:
+            state = self.selection
+            gain = gain_map(
+                state.cav_confidence_masked[env : env + 1],
+                request_map(self.rsu_confidence[env : env + 1]),
+            )[0]
+            sendable = ((gain > 0) & ~state.sent[env]).flatten(1).sum(dim=1).numpy()
+            self._sendable_now[env] = sendable
+        return self._sendable_now[env]
+
+    @torch.no_grad()
+    def det_loss_after(self, env: int, rb_index: np.ndarray, power_index: np.ndarray) -> np.ndarray:
+        """L_det of ``env`` after its current step, were each joint action taken. [N].
+
+        The ground-truth look-ahead of the oracle: each action's rates on the step's true
+        sub-step gains give its budgets (Eq. 12-14, with the carried partial cell), capped at
+        the cells each link still has to send; only the distinct budget vectors that no other
+        sends at least as much on every link (the Pareto-maximal ones) are run through
+        selection, fusion, heads and the loss (Eq. 4-9, 3, 16). Every other action gets
+        ``inf``: it sends no more anywhere than some evaluated one, and with max fusion more
+        cells of the top gain rarely raise the loss, so the search keeps the best action in
+        practice while evaluating tens of maps instead of (K P)^M.
+        """
+        budget = self.budgets_after(env, rb_index, power_index)
         vectors, inverse = np.unique(budget, axis=0, return_inverse=True)
         covers = (vectors[:, None, :] >= vectors[None, :, :]).all(axis=-1)
         dominated = covers.sum(axis=0) > 1  # another vector is >= it everywhere
         keep = np.flatnonzero(~dominated)
         losses = np.full(len(vectors), np.inf)
-        for chunk in np.array_split(keep, max(1, -(-len(keep) // ORACLE_CHUNK))):
+        # A budget vector's loss is kept until the env's state moves: a search that asks
+        # for it again gets the same number without the heads run again (keyed by the
+        # path too: the dense heads agree with the incremental ones to 1e-5, not the bit).
+        memo = self._looked[env]
+        path = b"dense" if self.incremental is None else b"incremental"
+        keys = [path + vectors[i].tobytes() for i in keep]
+        for i, key in zip(keep, keys, strict=True):
+            losses[i] = memo.get(key, np.inf)
+        fresh = [key not in memo for key in keys]
+        todo = keep[fresh]
+        self._evaluate_budgets(env, vectors, todo, losses)
+        memo.update(
+            (key, float(losses[i])) for i, key, new in zip(keep, keys, fresh, strict=True) if new
+        )
+        return losses[inverse.reshape(-1)]
+
+    def _evaluate_budgets(
+        self, env: int, vectors: np.ndarray, todo: np.ndarray, losses: np.ndarray
+    ) -> None:
+        """L_det of env ``env`` after a step of each budget vector ``vectors[todo]`` [N, M]
+        (capped floor(B_m(t))), written into ``losses[todo]``; env's state untouched."""
+        state = self.selection
+        if len(todo) == 0:
+            return
+        for chunk in np.array_split(todo, max(1, -(-len(todo) // ORACLE_CHUNK))):
             n = len(chunk)
             candidates = SelectionState(
                 cav_confidence=state.cav_confidence[env].expand(n, *state.cav_confidence.shape[1:]),
@@ -491,7 +537,6 @@ class CollaborativePeriods:
             targets = type(self.targets)(*(field[[env] * n] for field in self.targets))
             parts = detection_loss(head, targets, self.config.perception)
             losses[chunk] = parts.total.numpy()
-        return losses[inverse.reshape(-1)]
 
     def _loss_of_variants(self, env: int, new_cells: torch.Tensor) -> np.ndarray:
         """L_det of env ``env`` were each of B variants' cells ``new_cells`` [B, M, H, W]
@@ -697,6 +742,8 @@ class CollaborativePeriods:
         reward = self._reward(rates, rate_mbps, drop, value_before, gains)
         self.step_index += 1
         self._value = None
+        self._looked = [{} for _ in range(self.num_envs)]
+        self._sendable_now = [None] * self.num_envs
         left = self.remaining_value().sum(axis=1)
         unsent = (~self.selection.sent & self.cav_mask[:, :, None, None]).flatten(1).any(dim=1)
         terminated = (left <= 1e-9) | ~unsent.numpy()
