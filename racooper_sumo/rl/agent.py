@@ -414,3 +414,10 @@ def _read_checkpoint(path: str | Path) -> dict[str, Any]:
 def saved_config(path: str | Path) -> HPPOConfig:
     """The HPPOConfig a checkpoint (weights or training state) was trained with."""
     return HPPOConfig(**_read_checkpoint(path)["config"])
+
+
+def saved_links_mix(path: str | Path) -> list[int]:
+    """The mix of M a checkpoint was trained over (`rl.policies.spec_record`): its own M for
+    a file that records none."""
+    payload = _read_checkpoint(path)
+    return [int(m) for m in (payload.get("env") or {}).get("links_mix", [payload["num_links"]])]

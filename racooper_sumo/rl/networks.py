@@ -158,13 +158,11 @@ class LinkFeatures(nn.Module):
         index = self._index.get(width)
         if index is None:
             links = links_of_state(width, self.num_rbs, self.power_level)
-            index = self._index[width] = link_feature_index(
-                links, self.num_rbs, self.power_level
-            )
+            index = self._index[width] = link_feature_index(links, self.num_rbs, self.power_level)
         return index
 
     def forward(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        features = state[:, self.index_for(state.shape[1])]
+        features = state[:, self.index_for(state.shape[1]).to(state.device)]
         present = features[..., self.mask_column] > 0.5
         if self.power_level:
             one_hot = features[..., -self.num_rbs :]

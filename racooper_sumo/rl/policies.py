@@ -154,9 +154,7 @@ def _spec_from(
                 f"network shapes (obs {obs_dim}, M={num_links}, K={num_rbs}, P={num_powers}) "
                 "match no known observation layout"
             )
-        return PolicySpec(
-            num_links, num_rbs, tuple(levels), OBSERVATION_LAYOUT, False, any_links
-        )
+        return PolicySpec(num_links, num_rbs, tuple(levels), OBSERVATION_LAYOUT, False, any_links)
     max_links = record.get("max_links")
     spec = PolicySpec(
         int(record["num_links"]),

@@ -27,7 +27,13 @@ from typing import Any
 import numpy as np
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.rl.agent import DEFAULT_PRESET, HPPOAgent, HPPOConfig, hppo_preset
+from racooper_sumo.rl.agent import (
+    DEFAULT_PRESET,
+    HPPOAgent,
+    HPPOConfig,
+    hppo_preset,
+    saved_links_mix,
+)
 from racooper_sumo.rl.env import BatchedRACooperEnv
 from racooper_sumo.rl.policies import (
     DEFAULT_FLAT_POLICY,
@@ -102,6 +108,9 @@ def train_racooper(
     (`rl.encoding_store`; the same weights with or without it). ``links_mix``: the numbers
     of open link slots the episodes draw from (see the module), None for every slot."""
     check_resume(log_dir, resume)
+    if resume:  # before the envs are built
+        state = log_dir / "training_state.pt"
+        check_resumed_mix(saved_links_mix(state), links_mix, config.channel.num_links)
     train_env = training_env(
         num_envs,
         config,
@@ -150,13 +159,11 @@ def check_resume(log_dir: Path, resume: bool) -> None:
         )
 
 
-def check_resumed_mix(agent: HPPOAgent, links_mix: Sequence[int] | None) -> None:
-    """Refuse to resume a run over another mix of M than the one it was trained over."""
-    if agent.env_spec is None:
-        return
-    trained = [int(m) for m in agent.env_spec.get("links_mix", [agent.num_links])]
-    given = sorted({int(m) for m in links_mix}) if links_mix is not None else [agent.num_links]
-    if trained != given:
+def check_resumed_mix(trained: Sequence[int], links_mix: Sequence[int] | None, num_links: int):
+    """Refuse to resume a run over another mix of M (``links_mix``, None: every episode at
+    ``num_links``) than the one it was trained over (``trained``)."""
+    given = sorted({int(m) for m in links_mix}) if links_mix is not None else [num_links]
+    if list(trained) != given:
         raise ValueError(
             f"--links {','.join(map(str, given))}: the run resumed was trained over "
             f"{','.join(map(str, trained))}; pass --links {','.join(map(str, trained))} to "
@@ -194,8 +201,8 @@ def train_loop(
     check_resume(log_dir, resume)
     log_dir.mkdir(parents=True, exist_ok=True)
     if resume:
+        check_resumed_mix(saved_links_mix(state_path), links_mix, config.channel.num_links)
         agent = HPPOAgent.load_training_state(state_path)
-        check_resumed_mix(agent, links_mix)
         log(f"resumed at episode {agent.episodes_done}")
     else:
         agent = HPPOAgent.from_spaces(
