@@ -440,3 +440,21 @@ def task_toml(choice: Choice) -> str:
         f"period_ms = {overrides['timing']['period_ms']}",
     ]
     return "\n".join(lines) + "\n"
+
+
+def leads_markdown(table: pd.DataFrame) -> str:
+    """A `leads` table as markdown, AP@0.5 in percent (docs/crowding.md's table): a row per
+    point, the yardstick, the best heuristic, the lead with its paired 95% t-interval."""
+    lines = [
+        "| M | bandwidth | period | yardstick | best heuristic | lead, AP@0.5 [points] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in table.itertuples():
+        lead = f"{100 * row.lead_ap50:+.2f} ± {100 * row.lead_ap50_ci95:.2f}"
+        lines.append(
+            f"| {row.num_links} | {row.bandwidth_mhz:g} MHz | {row.period_ms} ms | "
+            f"{row.yardstick} {100 * row.yardstick_ap50:.2f} | "
+            f"{row.best_heuristic} {100 * row.best_heuristic_ap50:.2f} | "
+            f"{f'**{lead}**' if row.above_zero else lead} |"
+        )
+    return "\n".join(lines) + "\n"

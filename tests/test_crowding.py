@@ -50,6 +50,9 @@ def test_the_lead_is_the_yardstick_minus_the_best_heuristic_with_a_t_interval():
     assert row["lead_ap50"] == pytest.approx(diff.mean())
     assert row["lead_ap50_ci95"] == pytest.approx(half)
     assert row["above_zero"] and row["seeds"] == 5
+    text = crowding.leads_markdown(table)
+    assert "| 8 | 3 MHz | 200 ms | oracle_lookahead 84.00 | max_value 80.00 |" in text
+    assert f"**{100 * diff.mean():+.2f} ± {100 * half:.2f}**" in text  # bold: above 0
     assert (row["num_links"], row["bandwidth_mhz"], row["period_ms"]) == (8, 3.0, 200)
 
 
@@ -179,6 +182,7 @@ def test_experiment_crowding_end_to_end_writes_the_sweep_the_leads_and_the_choic
     paired = pd.read_csv(out / "crowding_paired.csv")
     assert set(paired["method"]) >= {"oracle", "rsu_alone", "all_features"}
     assert (out / "crowding.png").stat().st_size > 0
+    assert (out / "crowding_leads.md").read_text() == crowding.leads_markdown(leads.reset_index())
     choice = (out / "crowding_choice.txt").read_text()
     assert "the rule chooses M" in choice
     chosen = crowding.choose(leads.reset_index())

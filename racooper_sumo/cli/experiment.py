@@ -384,11 +384,12 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
     write_csv_atomic(crowding.paired_against_best(frame), out / "crowding_paired.csv")
     leads = crowding.leads(frame)
     write_csv_atomic(leads, out / "crowding_leads.csv")
+    write_text_atomic(crowding.leads_markdown(leads), out / "crowding_leads.md")
     png = crowding.plot(frame, out / "crowding.png")
     lines = crowding.summary_lines(leads)
     summary = write_text_atomic("\n".join(lines) + "\n", out / "crowding_choice.txt")
     written = [path.name, "crowding_summary.csv", "crowding_paired.csv", "crowding_leads.csv",
-               png.name, summary.name]  # fmt: skip
+               "crowding_leads.md", png.name, summary.name]  # fmt: skip
     if not leads.empty:  # the task file of the rule's choice (racooper_sumo/tasks/crowded.toml)
         task = crowding.task_toml(crowding.choose(leads))
         written.append(write_text_atomic(task, out / "crowding_task.toml").name)
