@@ -123,7 +123,7 @@ def lookahead_affordable(point: CrowdingPoint) -> bool:
 
 
 def _t_interval(values: np.ndarray) -> tuple[float, float]:
-    from racooper_sumo.experiments import mean_ci95
+    from racooper_sumo.reporting import mean_ci95
 
     return mean_ci95(pd.Series(values), len(values))
 
@@ -233,7 +233,7 @@ def _tie_key(column: pd.Series) -> pd.Series:
 def paired_against_best(frame: pd.DataFrame) -> pd.DataFrame:
     """Every method minus the point's best heuristic (by mean AP@0.5), paired by seed: x,
     method, reference, seeds, then mean and 95% half-width of AP@0.5 and AP@0.7."""
-    from racooper_sumo.experiments import mean_ci95
+    from racooper_sumo.reporting import mean_ci95
 
     rows = []
     for x, group in frame.groupby("x", sort=False):
@@ -269,7 +269,7 @@ def plot(frame: pd.DataFrame, png: Path, methods: Sequence[str] = METHODS) -> Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from racooper_sumo.experiments import save_figure
+    from racooper_sumo.reporting import save_figure
 
     paired = paired_against_best(frame)
     paired = paired[paired["method"] != "rsu_alone"]

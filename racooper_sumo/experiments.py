@@ -30,6 +30,7 @@ import pandas as pd
 
 from racooper_sumo.config import SimConfig, with_overrides
 from racooper_sumo.io import write_csv_atomic
+from racooper_sumo.reporting import mean_ci95, save_figure
 
 PAPER_METHODS = ("racooper", "max_rate", "max_features", "random")
 
@@ -574,20 +575,6 @@ def _run_group(group: list[tuple]) -> list[list[dict]]:
     return run_points_on_bandwidths(overrides, seed, episodes, methods, net, quick_warmup, policies)
 
 
-def mean_ci95(values: pd.Series, n: int) -> tuple[float, float]:
-    """Mean of ``values`` (non-numbers dropped) and the 95% t-interval half-width
-    t_{0.975, n-1} s / sqrt(n) over ``n`` seeds; (nan, 0) without values, half-width 0 for one."""
-    from scipy import stats
-
-    values = pd.to_numeric(values, errors="coerce").dropna()
-    if len(values) == 0:
-        return np.nan, 0.0
-    if len(values) == 1 or n < 2:
-        return float(values.mean()), 0.0
-    factor = stats.t.ppf(0.975, n - 1) / np.sqrt(n)
-    return float(values.mean()), float(factor * values.std(ddof=1))
-
-
 def confidence_table(path: Path) -> pd.DataFrame:
     """Mean and 95% t-interval half-width over seeds per (x, method) of every metric."""
     frame = pd.read_csv(path)
@@ -633,20 +620,6 @@ def paired_table(path: Path, reference: str = "racooper") -> pd.DataFrame:
     columns = ["x", "method", "reference", "seeds"]
     columns += [c for m in metrics for c in (m, f"{m}_ci95")]
     return pd.DataFrame(rows, columns=columns)
-
-
-def save_figure(fig, png: Path) -> Path:
-    """Write ``fig`` to ``png`` through a temporary file in the same folder, then close it."""
-    import matplotlib.pyplot as plt
-
-    tmp = png.with_name(f".{png.stem}.tmp.png")
-    try:
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(png)
-    finally:
-        plt.close(fig)
-        tmp.unlink(missing_ok=True)
-    return png
 
 
 def _errorbar_panels(

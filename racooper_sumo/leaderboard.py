@@ -11,7 +11,7 @@ for every task's reference methods (``racooper_sumo/data/leaderboards/<task>.csv
 under the same configuration, seeds and periods takes the methods it did not run from there.
 
 The table (`leaderboard_table`) has one row per method: AP@0.5 and AP@0.7 (fractions of 1) as
-means over the seeds with 95% t-interval half-widths (`experiments.mean_ci95`), the means of the
+means over the seeds with 95% t-interval half-widths (`reporting.mean_ci95`), the means of the
 sum rate [Mbit/s], the delivered cells, the wanted fraction and L_det, and the paired difference
 (method minus reference, seed by seed, t-interval over the seeds both ran) of AP@0.5 and AP@0.7
 against the best heuristic and against Max Rate; ranked by mean AP@0.5.
@@ -250,7 +250,7 @@ class Paired(NamedTuple):
 def paired_difference(rows: pd.DataFrame, method: str, against: str, metric: str) -> Paired:
     """``method`` minus ``against`` in ``metric``, seed by seed over the seeds both ran, with
     the t-interval over those seeds; (nan, 0, 0) where they share none."""
-    from racooper_sumo.experiments import mean_ci95
+    from racooper_sumo.reporting import mean_ci95
 
     mine = rows[rows["method"] == method].set_index("seed")[metric].astype(float)
     theirs = rows[rows["method"] == against].set_index("seed")[metric].astype(float)
@@ -277,7 +277,7 @@ def leaderboard_table(rows: pd.DataFrame, kinds: Callable[[str], str] = kind_of)
     ``_ci95``), and ``<metric>_vs_best_heuristic`` / ``<metric>_vs_max_rate`` with ``_ci95``
     (method minus that method, paired by seed; `paired_difference`) for AP@0.5 and AP@0.7, and
     ``best_heuristic`` (its name)."""
-    from racooper_sumo.experiments import mean_ci95
+    from racooper_sumo.reporting import mean_ci95
 
     methods = list(dict.fromkeys(rows["method"]))
     table = []

@@ -28,7 +28,6 @@ import torch
 from scipy.stats import spearmanr
 
 from racooper_sumo.config import SimConfig
-from racooper_sumo.experiments import mean_ci95, save_figure
 from racooper_sumo.perception.loss import detection_loss, encode_targets
 from racooper_sumo.perception.metrics import ap_at
 from racooper_sumo.perception.model import BevDetector
@@ -40,6 +39,7 @@ from racooper_sumo.perception.selection import (
     sparse_confidence,
     top_budget_masks,
 )
+from racooper_sumo.reporting import mean_ci95, save_figure
 
 CELL_COUNTS = (0, 1, 2, 4, 8, 16, 32, 64, 128, 256)
 """Cells per CAV of the delivery curve (``all`` is added: every cell with positive gain)."""

@@ -28,7 +28,7 @@ import pandas as pd
 import torch
 
 from racooper_sumo.config import SimConfig, with_overrides
-from racooper_sumo.experiments import mean_ci95, save_figure
+from racooper_sumo.reporting import mean_ci95, save_figure
 
 LEVERS: dict[str, tuple[tuple[str, dict], ...]] = {
     "range": (
