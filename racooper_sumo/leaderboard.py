@@ -62,8 +62,8 @@ METRICS = ("ap50", "ap70", "sum_rate_mbps", "delivered_cells", "wanted_delivered
 PAIRED = ("ap50", "ap70")
 """Metrics of the paired differences."""
 
-NOT_METRICS = ("x", "seed", "method", "episodes", "config_digest", "code_digest", "made",
-               "source")  # fmt: skip
+NOT_METRICS = ("x", "seed", "method", "episodes", "periods", "config_digest", "code_digest",
+               "made", "source")  # fmt: skip
 """Columns of a per-seed row that describe it rather than measure it."""
 
 
@@ -134,21 +134,34 @@ def read_rows(path: Path) -> pd.DataFrame:
 
 
 def load_reference(task: str, path: Path | None = None) -> pd.DataFrame:
-    """Every shipped reference row of ``task`` (empty without a file)."""
+    """Every shipped reference row of ``task`` (empty without a file), with `periods_of`."""
     path = reference_path(task) if path is None else Path(path)
     if not path.is_file():
-        return pd.DataFrame(columns=["seed", "method", "episodes", "config_digest"])
-    return read_rows(path)
+        return pd.DataFrame(columns=["seed", "method", "episodes", "periods", "config_digest"])
+    rows = read_rows(path)
+    return rows.assign(periods=periods_of(rows))
+
+
+def periods_of(rows: pd.DataFrame) -> pd.Series:
+    """The live periods a seed each row was made with (the protocol's ``episodes``): the
+    ``periods`` column; a row without one is a single RSU's, whose ``episodes`` (the episodes
+    its summary pooled) are its periods. A city row pools every RSU's episodes, so its
+    ``episodes`` is the RSUs times the periods and it keeps ``periods`` beside."""
+    episodes = rows["episodes"].astype(int)
+    if "periods" not in rows:
+        return episodes
+    return rows["periods"].fillna(episodes).astype(int)
 
 
 def matching_reference(
     reference: pd.DataFrame, seeds: Sequence[int], episodes: int, digest: str
 ) -> pd.DataFrame:
     """The reference rows made under this protocol and configuration: of the methods whose rows
-    at ``episodes`` periods and configuration ``digest`` cover exactly ``seeds``."""
+    at ``episodes`` periods a seed (`periods_of`) and configuration ``digest`` cover exactly
+    ``seeds``."""
     if reference.empty:
         return reference
-    same = reference[(reference["episodes"] == episodes) & (reference["config_digest"] == digest)]
+    same = reference[(periods_of(reference) == episodes) & (reference["config_digest"] == digest)]
     wanted = sorted(int(s) for s in seeds)
     keep = [
         method for method, group in same.groupby("method", sort=False)
@@ -160,8 +173,9 @@ def matching_reference(
 def write_reference(
     rows: pd.DataFrame, digest: str, path: Path, made: str | None = None, code: str | None = None
 ) -> pd.DataFrame:
-    """Merge a run's per-seed ``rows`` into the reference file ``path`` by method: each method
-    in ``rows`` replaces that method's rows at the same number of periods, every other row stays
+    """Merge a run's per-seed ``rows`` (with ``periods``, the live periods a seed) into the
+    reference file ``path`` by method: each method in ``rows`` replaces that method's rows at
+    the same number of periods (`periods_of`), every other row stays
     as it was. Each new row keeps ``digest`` (`config_digest`), ``code`` (`code_digest`,
     default the code's now) and ``made`` (UTC date, default today). Returns the file's rows,
     written atomically."""
@@ -170,19 +184,18 @@ def write_reference(
     new["config_digest"] = digest
     new["code_digest"] = code or code_digest()
     new["made"] = made
-    old = read_rows(Path(path)) if Path(path).is_file() else new.iloc[0:0]
-    replaced = set(zip(new["method"], new["episodes"].astype(int), strict=True))
+    new["periods"] = periods_of(new)
+    old = load_reference("", path) if Path(path).is_file() else new.iloc[0:0]
+    replaced = set(zip(new["method"], new["periods"], strict=True))
     keep = [
-        (method, int(episodes)) not in replaced
-        for method, episodes in zip(old["method"], old["episodes"], strict=True)
+        (method, int(periods)) not in replaced
+        for method, periods in zip(old["method"], old["periods"], strict=True)
     ]
     merged = pd.concat([old[keep], new], ignore_index=True)
-    front = ["method", "seed", "episodes"]
+    front = ["method", "seed", "periods", "episodes"]
     back = ["config_digest", "code_digest", "made"]
     middle = [c for c in merged.columns if c not in front + back]
-    merged = merged[front + middle + back].sort_values(
-        ["episodes", "method", "seed"], kind="stable"
-    )
+    merged = merged[front + middle + back].sort_values(["periods", "method", "seed"], kind="stable")
     write_csv_atomic(merged, path)
     return merged.reset_index(drop=True)
 
@@ -439,7 +452,7 @@ def run_leaderboard(
         experiment, out, list(seeds), episodes, [m.spec for m in methods], Path(net),
         workers=workers, on_point=on_point, policies=dict(policies or {}),
     )  # fmt: skip
-    run = read_rows(path)
+    run = read_rows(path).assign(periods=int(episodes))
     run = run[run["seed"].isin(list(seeds))]
     run = run[run["method"].isin(names)].reset_index(drop=True)
     if reference is None:

@@ -129,6 +129,10 @@ def test_reference_rows_are_used_only_under_the_same_protocol_and_configuration(
     assert lb.matching_reference(reference, [0, 1], 2, "other").empty
     assert lb.matching_reference(reference, [0, 1], 60, "abc").empty
     assert set(lb.matching_reference(reference, [0], 2, "abc")["method"]) == {"oracle"}
+    # A city's row pools its RSUs' episodes (9 RSUs x 10 periods): its periods say the protocol.
+    city = _rows({"random": [0.8, 0.7]}).assign(episodes=90, periods=10, config_digest="abc")
+    assert len(lb.matching_reference(city, [0, 1], 10, "abc")) == 2
+    assert lb.matching_reference(city, [0, 1], 90, "abc").empty
 
 
 def test_write_reference_replaces_only_the_written_methods_rows(tmp_path):
@@ -149,6 +153,12 @@ def test_write_reference_replaces_only_the_written_methods_rows(tmp_path):
         ("random", 2): ([0.6, 0.6], {"2026-01-03"}, {"c3"}),
     }
     assert set(rows["config_digest"]) == {"abc"}
+    # A city's rows (episodes: RSUs x periods) are replaced by their periods, not their episodes.
+    city = _rows({"max_rate": [0.1, 0.2]}).assign(episodes=18, periods=2)
+    lb.write_reference(city, "abc", path, made="2026-01-04", code="c4")
+    rows = lb.load_reference("", path)
+    assert rows.loc[rows["method"] == "max_rate", "ap50"].tolist() == [0.1, 0.2]
+    assert rows.loc[rows["method"] == "max_rate", "episodes"].tolist() == [18, 18]
 
 
 def test_config_digest_ignores_the_seed_and_sees_every_value_and_the_net():
