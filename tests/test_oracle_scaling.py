@@ -1,6 +1,8 @@
-"""The oracle beyond the exhaustive range, against what it promises: the scalable search
-finds the exhaustive oracle's loss."""
+"""The oracle beyond the exhaustive range and the look-ahead oracle, against what they promise:
+the scalable search finds the exhaustive oracle's loss, the continuations step as the period
+does, and the look-ahead takes the continuation of least final loss."""
 
+import copy
 import functools
 
 import numpy as np
@@ -16,6 +18,7 @@ from racooper_sumo.rl.allocators import (
     MaxRateAllocator,
     MaxValueAllocator,
     OracleAllocator,
+    OracleLookaheadAllocator,
     joint_actions,
     oracle_candidates,
 )
@@ -148,6 +151,109 @@ def test_oracle_candidates_are_ranked_by_loss_and_start_with_the_oracle():
     assert losses[0] == pytest.approx(finite.min(), abs=1e-12)
 
 
+def test_lookahead_takes_the_continuation_of_least_final_loss():
+    fake = FakeLookAhead(np.random.default_rng(0), 4, 2)
+    options = oracle_candidates(fake.context(), 3)
+    seen = {}
+
+    def rollouts(final):
+        def rollout_losses(rb, power, policy):
+            seen["rows"], seen["policy"] = rb.copy(), policy
+            return np.asarray(final, dtype=float)
+
+        return fake.context()._replace(num_steps=40, rollout_losses=rollout_losses)
+
+    lookahead = OracleLookaheadAllocator()
+    choice = lookahead.allocate(rollouts([0.3, 0.1, 0.2]))
+    assert choice.rb_index.tolist() == options[1].rb_index.tolist()
+    assert seen["rows"].tolist() == [o.rb_index.tolist() for o in options]
+    assert isinstance(seen["policy"], MaxValueAllocator)
+    tie = lookahead.allocate(rollouts([0.2, 0.2, 0.2]))  # ties: the myopic oracle's
+    assert tie.rb_index.tolist() == options[0].rb_index.tolist()
+    last = lookahead.allocate(rollouts([0.3, 0.1, 0.2])._replace(step_index=39))
+    assert last.rb_index.tolist() == options[0].rb_index.tolist()  # the last step: myopic
+    with pytest.raises(ValueError, match="rollout_losses"):
+        lookahead.allocate(fake.context())
+
+
+# --- continuations on a real period --------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_period():
+    """Two envs of one period on the +-32 m grid with the shipped detector and random
+    features and gains (cells worth sending), both a few steps in."""
+    import torch
+    from grid32 import config_32m
+
+    from racooper_sumo.config import with_overrides
+    from racooper_sumo.perception.detector import EncodedBatch, load_detector
+    from racooper_sumo.rl.period import CollaborativePeriods, PeriodChannel
+
+    config = with_overrides(config_32m(), {"features": {"bits_per_value": 32}})
+    detector = load_detector(None, config.perception, config.features)
+    rng = np.random.default_rng(0)
+    m, k, t, ts = 4, 2, config.timing.steps_per_period, config.timing.substeps_per_step
+    gain = 10 ** rng.uniform(-9, -6, size=(t, ts, m, k))
+    channel = PeriodChannel(
+        csi_gain_lin=gain[:, 0].copy(), gain_lin=gain, large_scale_gain_db=np.full(m, -80.0),
+        fading_power=np.ones((t, m, k)), link_mask=np.ones(m, dtype=bool),
+    )  # fmt: skip
+    power_w = dbm_to_w(np.array(config.channel.power_levels_dbm))
+    periods = CollaborativePeriods(
+        config, detector, 2, power_w, float(dbm_to_w(config.channel.noise_dbm))
+    )
+    gen = torch.Generator().manual_seed(0)
+    c = config.features.values_per_cell
+    encoded = EncodedBatch(
+        torch.rand(1, c, 32, 32, generator=gen).expand(2, -1, -1, -1).clone(),
+        torch.rand(1, m, c, 32, 32, generator=gen).expand(2, -1, -1, -1, -1).clone(),
+        torch.ones(2, m, dtype=torch.bool),
+    )
+    boxes = np.array([[3.0, 4.0, 4.5, 1.8, 0.1], [-10.0, 7.0, 4.5, 1.8, 1.5]])
+    periods.start(range(2), [channel] * 2, encoded, [boxes] * 2)
+    for _ in range(3):
+        periods.step(rng.integers(0, 2, size=(2, m)), np.zeros((2, m), dtype=np.int64))
+    return periods
+
+
+def test_a_branch_steps_as_its_env_does_and_leaves_the_batch_alone(small_period):
+    periods = small_period
+    before = copy.deepcopy(periods)
+    rb = np.array([[0, 1, 0, 1], [1, 0, 1, 0], [0, 0, 1, 1]])
+    power = np.array([[0, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+    branch = periods.branch(1, 3)
+    result = branch.step(rb, power)
+    for row in range(3):
+        alone = copy.deepcopy(periods)
+        actions = np.stack([rb[row], rb[row]]), np.stack([power[row], power[row]])
+        expected = alone.step(*actions)
+        assert result.det_loss[row] == pytest.approx(expected.det_loss[1], rel=1e-9, abs=1e-12)
+        assert np.array_equal(result.cells_sent[row], expected.cells_sent[1])
+        assert np.allclose(branch.rsu_confidence[row], alone.rsu_confidence[1])
+    assert np.array_equal(periods.det_loss, before.det_loss)
+    assert np.array_equal(periods.step_index, before.step_index)
+    assert np.array_equal(periods.selection.sent, before.selection.sent)
+    assert np.array_equal(periods.fused_cells, before.fused_cells)
+    assert np.array_equal(periods.incremental.outputs, before.incremental.outputs)
+
+
+def test_rollout_losses_are_the_periods_end_under_the_policy(small_period):
+    periods = small_period
+    rb = np.array([[0, 1, 0, 1], [1, 1, 0, 0]])
+    power = np.zeros((2, 4), dtype=np.int64)
+    got = periods.rollout_losses(0, rb, power, MaxValueAllocator())
+    for row in range(2):
+        alone = copy.deepcopy(periods)
+        result = alone.step(np.stack([rb[row]] * 2), np.stack([power[row]] * 2))
+        done = bool(result.terminated[0])
+        while not done and alone.step_index[0] < alone.steps:
+            choice = MaxValueAllocator().allocate(alone.contexts()[0])
+            actions = np.stack([choice.rb_index] * 2), np.stack([choice.power_index] * 2)
+            done = bool(alone.step(*actions).terminated[0])
+        assert got[row] == pytest.approx(alone.det_loss[0], rel=1e-9, abs=1e-12)
+
+
 # --- the search against the exhaustive oracle on real periods ------------------------------
 
 
@@ -177,13 +283,14 @@ class _Compare:
 @pytest.mark.slow
 @pytest.mark.parametrize(("num_links", "seeds", "episodes"), [(4, (0, 1, 4), 3), (5, (0,), 1)])
 def test_oracle_search_matches_the_exhaustive_oracle_on_live_periods(
-    bundled_net, num_links, seeds, episodes
+    bundled_net, num_links, seeds, episodes, single_torch_thread
 ):
     """Live periods of the default (shipped detector), the exhaustive oracle's trajectory:
     at M = 4 on 341 decision steps (3 seeds x 3 periods) and at M = 5 on 40, the search's
     L_det after the step equals the exhaustive oracle's on at least 99% of steps and is never
-    above it by more than 1e-6 (measured over 1,275 steps of 8 seeds at M = 4 and 160 at
-    M = 5: the same on 99.7% and 98.8%, lower on the others, above on none)."""
+    above it by more than 1e-6. Measured (seeds 0-7, 3 periods each): at M = 4 the same on
+    912 of 915 steps (K = 2) and 70 of 70 (K = 3); at M = 5 on 158 of 160, at M = 6 on 40 of
+    40; lower on the others (actions the exhaustive oracle counts as covered), above on none."""
     from racooper_sumo.config import SimConfig, with_overrides
     from racooper_sumo.perception.detector import load_detector
     from racooper_sumo.rl.evaluate import run_episodes

@@ -78,6 +78,11 @@ class AllocationContext(NamedTuple):
     on the step's true sub-step channel, capped at what the link still has to send) [N, M].
     Two actions of equal budgets have equal L_det after the step. None where the
     environment offers none."""
+    rollout_losses: Callable[[np.ndarray, np.ndarray, Allocator], np.ndarray] | None = None
+    """Ground-truth continuations, for the look-ahead oracle only: maps C joint actions (RB
+    [C, M], power index [C, M]) taken at this step, then an allocator deciding every later
+    step, to L_det (Eq. 16) at the end of the period [C], on the period's true channel
+    (`CollaborativePeriods.rollout_losses`). None where the environment offers none."""
 
 
 class Allocation(NamedTuple):
@@ -528,11 +533,23 @@ def _swaps(rb: np.ndarray, power: np.ndarray, links: np.ndarray):
     return out_rb, out_power
 
 
-def _unique_rows(rb: np.ndarray, power: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct joint actions among rows [N, M] of (``rb``, ``power``), in first order."""
-    _, first = np.unique(np.concatenate([rb, power], axis=1), axis=0, return_index=True)
-    first = np.sort(first)
-    return rb[first], power[first]
+def _row_keys(*arrays: np.ndarray) -> list[bytes]:
+    """One bytes key per row of the int arrays [N, M] side by side (a row's identity)."""
+    rows = np.ascontiguousarray(np.concatenate(arrays, axis=1).astype(np.int16))
+    return [row.tobytes() for row in rows]
+
+
+def _first_of_each(keys: list[bytes]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the first occurrence of each distinct key, in order, and each row's index
+    among them: ``np.unique(..., return_index, return_inverse)`` without the sort."""
+    slot: dict[bytes, int] = {}
+    first: list[int] = []
+    inverse = np.empty(len(keys), dtype=np.int64)
+    for row, key in enumerate(keys):
+        inverse[row] = index = slot.setdefault(key, len(first))
+        if index == len(first):
+            first.append(row)
+    return np.array(first, dtype=np.int64), inverse
 
 
 def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation]:
@@ -579,23 +596,20 @@ def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation
             _joining_moves(rb, power, active, num_rbs, num_powers),
             _swaps(rb, power, active),
         )
-        cand_rb, cand_power = _unique_rows(
-            np.concatenate([m[0] for m in moves]), np.concatenate([m[1] for m in moves])
-        )
-        fresh = [
-            r.tobytes() + p.tobytes() not in visited
-            for r, p in zip(cand_rb, cand_power, strict=True)
-        ]
-        all_rb = np.concatenate([rb[None], cand_rb[fresh]])
-        all_power = np.concatenate([power[None], cand_power[fresh]])
+        all_rb = np.concatenate([rb[None], *(m[0] for m in moves)])
+        all_power = np.concatenate([power[None], *(m[1] for m in moves)])
+        keys = _row_keys(all_rb, all_power)
+        first, _ = _first_of_each(keys)
+        keep = [0] + [i for i in first[1:] if keys[i] not in visited]
+        all_rb, all_power = all_rb[keep], all_power[keep]
         return all_rb, all_power, *losses_of(all_rb, all_power)
 
     def losses_of(all_rb: np.ndarray, all_power: np.ndarray):
         """Budgets [N, M] and L_det [N] of joint actions, one look ahead per budget vector."""
         budgets = budgets_after(all_rb, all_power)
-        _, first, inverse = np.unique(budgets, axis=0, return_index=True, return_inverse=True)
+        first, inverse = _first_of_each(_row_keys(budgets))
         losses = det_loss_after(all_rb[first], all_power[first])
-        return budgets, np.asarray(losses, dtype=np.float64)[inverse.reshape(-1)]
+        return budgets, np.asarray(losses, dtype=np.float64)[inverse]
 
     def descend(rb: np.ndarray, power: np.ndarray, grow: bool):
         """The local search from (rb, power): (loss, rb, power) of the best action that no
@@ -606,7 +620,7 @@ def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation
         seen: set = set()  # budget vectors of the actions visited
         kept, others, idle = None, [], 0
         for _ in range(ORACLE_MAX_MOVES):
-            visited.add(rb.tobytes() + power.tobytes())
+            visited.add(_row_keys(rb[None], power[None])[0])
             all_rb, all_power, budgets, losses = batch(rb, power, visited)
             seen.add(budgets[0].tobytes())
             covering = (budgets[1:] >= budgets[0]).all(axis=1) & (budgets[1:] > budgets[0]).any(
@@ -714,6 +728,62 @@ class OracleAllocator:
         return oracle_candidates(context, 1, self.search)[0]
 
 
+LOOKAHEAD_CANDIDATES = 3
+"""Actions the look-ahead oracle weighs at each step: the myopic oracle's and the next best
+two of its search."""
+
+LOOKAHEAD_MAX_LINKS = 8
+"""Link slots up to which the look-ahead oracle runs: its cost per period grows with the
+myopic oracle's search and the continuations' steps (measured in docs/training.md)."""
+
+
+class OracleLookaheadAllocator:
+    """Look-ahead oracle (beyond the paper; uses the ground truth over the rest of the
+    period): each step, of the myopic oracle's `LOOKAHEAD_CANDIDATES` best actions
+    (`oracle_candidates`), the one whose continuation ends the period at the least true L_det,
+    each continuation deciding its later steps by ``policy`` (default Max Value: cheap, and
+    value-aware) on the period's true channel (`AllocationContext.rollout_losses`). A
+    rollout of the myopic oracle's shortlist: non-myopic, it can give up the step's best drop
+    for a later one (a CAV whose link fades soon sent first). Ties go to the myopic choice;
+    the last step is the myopic oracle's. A yardstick, not a method an RSU could run.
+    """
+
+    name = "oracle_lookahead"
+
+    def __init__(
+        self, candidates: int = LOOKAHEAD_CANDIDATES, policy: Allocator | None = None
+    ) -> None:
+        self.candidates = candidates
+        self.policy = MaxValueAllocator() if policy is None else policy
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.policy.reset(rng)
+
+    def allocate(self, context: AllocationContext) -> Allocation:
+        if context.rollout_losses is None:
+            raise ValueError(
+                "oracle_lookahead needs the ground-truth continuations "
+                "(AllocationContext.rollout_losses); run it through CollaborativePeriods "
+                "(racooper-sumo run --methods oracle_lookahead)"
+            )
+        num_links = len(context.link_mask)
+        if num_links > LOOKAHEAD_MAX_LINKS:
+            raise ValueError(
+                f"oracle_lookahead runs up to {LOOKAHEAD_MAX_LINKS} link slots "
+                f"(channel.num_links), got {num_links}: beyond, its continuations cost "
+                "minutes a period; use oracle (myopic, any M)"
+            )
+        options = oracle_candidates(context, self.candidates)
+        if len(options) == 1 or context.step_index >= context.num_steps - 1:
+            return options[0]
+        final = context.rollout_losses(
+            np.stack([o.rb_index for o in options]),
+            np.stack([o.power_index for o in options]),
+            self.policy,
+        )
+        return options[int(np.argmin(final))]
+
+
 BASELINES: dict[str, type] = {
     RandomAllocator.name: RandomAllocator,
     MaxRateAllocator.name: MaxRateAllocator,
@@ -721,5 +791,6 @@ BASELINES: dict[str, type] = {
     MaxValueAllocator.name: MaxValueAllocator,
     ValueWeightedMaxRateAllocator.name: ValueWeightedMaxRateAllocator,
     OracleAllocator.name: OracleAllocator,
+    OracleLookaheadAllocator.name: OracleLookaheadAllocator,
 }
 """Baseline allocators by their method name (the ``method`` column of the results)."""

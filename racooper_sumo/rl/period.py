@@ -43,7 +43,7 @@ from racooper_sumo.phy.features import features_per_step
 from racooper_sumo.phy.link import spectral_efficiency
 from racooper_sumo.phy.period_channel import PeriodChannel
 from racooper_sumo.phy.rates import link_rates_bps
-from racooper_sumo.rl.allocators import AllocationContext
+from racooper_sumo.rl.allocators import NO_RB, AllocationContext
 
 ALPHA_CENTRE_DB = -75.0
 ALPHA_SCALE_DB = 15.0
@@ -418,6 +418,7 @@ class CollaborativePeriods:
                     link=self.link,
                     own_untransmitted_cells=own_cells[env],
                     budgets_after=functools.partial(self.budgets_after, env),
+                    rollout_losses=functools.partial(self.rollout_losses, env),
                 )
             )
         return contexts
@@ -479,9 +480,14 @@ class CollaborativePeriods:
         the cells each link still has to send; only the distinct budget vectors that no other
         sends at least as much on every link (the Pareto-maximal ones) are run through
         selection, fusion, heads and the loss (Eq. 4-9, 3, 16). Every other action gets
-        ``inf``: it sends no more anywhere than some evaluated one, and with max fusion more
-        cells of the top gain rarely raise the loss, so the search keeps the best action in
-        practice while evaluating tens of maps instead of (K P)^M.
+        ``inf``: it sends no more anywhere than some evaluated one. This is the oracle's
+        objective (the least loss among the actions that send the most), tens of maps instead
+        of (K P)^M; it is not the least L_det over every action: fewer cells often give a lower
+        loss after the step (on the exhaustive oracle's trajectory at the defaults, 221 steps
+        of 6 live periods, some covered budget vector was lower on 90% of steps, by a median
+        6e-4 against a mean step drop of 3e-3, sending 3.2 cells where the oracle sends 6.2).
+        A vector's loss is kept until the state moves, so asking again costs nothing and
+        gives the same number.
         """
         budget = self.budgets_after(env, rb_index, power_index)
         vectors, inverse = np.unique(budget, axis=0, return_inverse=True)
@@ -758,6 +764,83 @@ class CollaborativePeriods:
             terminated=terminated,
             truncated=truncated,
         )
+
+    # -- continuations (the look-ahead oracle) -------------------------------------------
+    @torch.no_grad()
+    def branch(self, env: int, count: int) -> CollaborativePeriods:
+        """``count`` copies of env ``env`` as it stands now, to be stepped apart from this
+        batch (the look-ahead's continuations). What a step only reads (F_m, F_0, C_m, the
+        targets, the initial gains) is shared with this batch; what it writes (the fused
+        cells, the heads' caches, the RSU confidence, the selection's sent cells, the
+        losses, the carried cells, the step) is copied. This batch is left untouched."""
+        new = object.__new__(CollaborativePeriods)
+        new.__dict__.update(self.__dict__)
+        new.num_envs = count
+
+        def shared(tensor: torch.Tensor) -> torch.Tensor:
+            return tensor[env].expand(count, *tensor.shape[1:])
+
+        def copied(tensor: torch.Tensor) -> torch.Tensor:
+            return tensor[env : env + 1].repeat(count, *[1] * (tensor.dim() - 1))
+
+        rows = [env] * count
+        if self.incremental is not None:
+            heads = object.__new__(IncrementalHeads)
+            heads.__dict__.update(self.incremental.__dict__)
+            heads.inputs = [copied(layer) for layer in self.incremental.inputs]
+            heads.outputs = copied(self.incremental.outputs)
+            heads.last_rows = None
+            new.incremental = heads
+            new.last_head = heads.head_output()
+        else:
+            new.rsu_features = shared(self.rsu_features)
+            head = self.last_head
+            new.last_head = None if head is None else HeadOutput(*(f[rows] for f in head))
+        new.cav_features = shared(self.cav_features)
+        new._written = [None] * count
+        new.cav_mask = copied(self.cav_mask)
+        state = self.selection
+        new.selection = SelectionState(
+            cav_confidence=shared(state.cav_confidence),
+            sent=copied(state.sent),
+            cav_mask=copied(state.cav_mask),
+        )
+        new.rsu_confidence = copied(self.rsu_confidence)
+        new.fused_cells = copied(self.fused_cells)
+        new.targets = type(self.targets)(*(copied(field) for field in self.targets))
+        new.gt_boxes = [self.gt_boxes[env]] * count
+        new.channels = [self.channels[env]] * count
+        for name in ("step_index", "det_loss", "initial_det_loss", "initial_value", "cls_loss",
+                     "carry"):  # fmt: skip
+            setattr(new, name, getattr(self, name)[rows].copy())
+        new.initial_gain = shared(self.initial_gain)
+        new._value, new._gain = None, None
+        new._looked = [{} for _ in range(count)]
+        new._sendable_now = [None] * count
+        return new
+
+    @torch.no_grad()
+    def rollout_losses(
+        self, env: int, rb_index: np.ndarray, power_index: np.ndarray, policy
+    ) -> np.ndarray:
+        """L_det of env ``env`` at the end of its period, were each of C joint actions (RB,
+        power index [C, M]) taken at this step and ``policy`` (an allocator, `allocate`
+        only: it is not reset) deciding every later step, on the period's true channel. [C].
+
+        The ground truth, for the look-ahead oracle: the C continuations run side by side
+        in one `branch` (a continuation stops sending once it has nothing left, as in
+        `run`); env ``env`` itself is not moved. Other RSUs' interference is not counted."""
+        rb_index = np.array(rb_index, dtype=np.int64)  # copies: later steps overwrite them
+        power_index = np.array(power_index, dtype=np.int64)
+        runs = self.branch(env, len(rb_index))
+        done = runs.step(rb_index, power_index).terminated.copy()
+        while not (done.all() or (runs.step_index >= runs.steps).all()):
+            for row, context in enumerate(runs.contexts()):
+                allocation = policy.allocate(context)
+                rb_index[row], power_index[row] = allocation.rb_index, allocation.power_index
+            rb_index[done] = NO_RB
+            done |= runs.step(rb_index, power_index).terminated
+        return runs.det_loss.copy()
 
     # -- outcomes -----------------------------------------------------------------------
     def detections(self) -> list[np.ndarray]:
