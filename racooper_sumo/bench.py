@@ -5,6 +5,8 @@
 - Max Rate decisions per second (the exhaustive (K P)^M search), and the time of one decision
   against M and K (coordinate ascent beyond the exhaustive range);
 - SUMO periods per second on the given net with the configured traffic (libsumo, in process);
+- crowds: at M = 4, 8 and 16 link slots, one live period's env step and the decisions of Max
+  Rate, the oracle and (M <= 8) the look-ahead oracle (`crowd_figures`);
 - a city's period (``bench --city``): the seconds of one evaluated period (association, every
   RSU's LiDARs, one batched backbone forward, the channels, interference and T steps of Max
   Rate at every RSU in one batch) against the number of RSUs on one SUMO run.
@@ -302,6 +304,91 @@ def training_figures(
     )
 
 
+CROWD_SIZES = ((4, None), (8, 0.3), (16, 0.6))
+"""(M link slots, connected share of the traffic) of `bench`'s crowd lines (None: the
+configured share); 30% and 60% fill 8 and 16 slots at the bundled net's default density."""
+
+
+class CrowdFigures(NamedTuple):
+    """One live period's costs at M link slots: seconds per step, means over its steps."""
+
+    cavs: int
+    """CAVs present in the slots."""
+    steps: int
+    """Steps the period ran (it ends early once no CAV has anything left to send)."""
+    env_step_s: float
+    """`CollaborativePeriods.step` of one env (rates, selection, fusion, heads, L_det)."""
+    max_rate_s: float
+    oracle_s: float
+    lookahead_s: float
+    """NaN beyond `LOOKAHEAD_MAX_LINKS`."""
+
+
+def crowd_figures(
+    config: SimConfig, net_path: Path, num_links: int, penetration: float | None
+) -> CrowdFigures:
+    """Mean seconds per step of one live period with ``num_links`` slots (the first after
+    the warm-up): the env step, Max Rate's, the oracle's and (up to `LOOKAHEAD_MAX_LINKS`)
+    the look-ahead oracle's decisions, on the same states (the env follows the oracle)."""
+    from racooper_sumo.config import with_overrides
+    from racooper_sumo.live import LiveScenes
+    from racooper_sumo.perception.detector import load_detector
+    from racooper_sumo.phy.channel import V2IChannel
+    from racooper_sumo.phy.period_channel import draw_period_channel
+    from racooper_sumo.rl.allocators import (
+        LOOKAHEAD_MAX_LINKS,
+        MaxRateAllocator,
+        OracleAllocator,
+        OracleLookaheadAllocator,
+    )
+    from racooper_sumo.rl.period import CollaborativePeriods
+
+    traffic = {} if penetration is None else {"cav_penetration": penetration}
+    config = with_overrides(config, {"channel": {"num_links": num_links}, "traffic": traffic})
+    detector = load_detector(None, config.perception, config.features)
+    rng = np.random.default_rng(0)
+    channel = V2IChannel(config.channel, config.timing.substep_s, rng)
+    with LiveScenes(config, net_path, detector, config.seed, rng) as scenes:
+        scene = scenes.next(0.0)
+        scenes.begin_period(channel, scene)
+    timing = config.timing
+    period = draw_period_channel(
+        channel, scene.mask, timing.steps_per_period, timing.substeps_per_step
+    )
+    periods = CollaborativePeriods(config, detector, 1, channel.power_levels_w, channel.noise_w)
+    periods.start([0], [period], scene.encoded, [scene.gt_boxes])
+    max_rate, oracle = MaxRateAllocator(), OracleAllocator()
+    max_rate.reset(np.random.default_rng(1))
+    lookahead = OracleLookaheadAllocator() if num_links <= LOOKAHEAD_MAX_LINKS else None
+    spent = np.zeros(4)
+    steps = 0
+    while steps < timing.steps_per_period:
+        context = periods.contexts()[0]
+        start = time.perf_counter()
+        max_rate.allocate(context)
+        middle = time.perf_counter()
+        choice = oracle.allocate(context)
+        end = time.perf_counter()
+        if lookahead is not None:
+            lookahead.allocate(context)
+        spent[:3] += middle - start, end - middle, time.perf_counter() - end
+        start = time.perf_counter()
+        result = periods.step(choice.rb_index[None], choice.power_index[None])
+        spent[3] += time.perf_counter() - start
+        steps += 1
+        if result.terminated[0]:
+            break
+    mean = spent / steps
+    return CrowdFigures(
+        cavs=int(scene.mask.sum()),
+        steps=steps,
+        env_step_s=float(mean[3]),
+        max_rate_s=float(mean[0]),
+        oracle_s=float(mean[1]),
+        lookahead_s=float(mean[2]) if lookahead is not None else float("nan"),
+    )
+
+
 def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) -> None:
     figures = perception_figures(config, net_path)
     print(
@@ -316,6 +403,22 @@ def run_rl_benchmarks(config: SimConfig, net_path: Path, source: Path | None) ->
             f"(the step's {STEP_CELLS} new cells a CAV fused in place; fusing the whole "
             f"[E, M, C', H, W] stack: "
             f"{1e3 * figures[f'dense_fusion_heads_s_per_step_{envs}env']:.1f} ms/step)"
+        )
+    for num_links, penetration in CROWD_SIZES:
+        crowd = crowd_figures(config, net_path, num_links, penetration)
+        per_period = crowd.steps * crowd.lookahead_s
+        lookahead = (
+            f", oracle_lookahead {1e3 * crowd.lookahead_s:.0f} ms/decision = "
+            f"{per_period:.1f} s/period"
+            if np.isfinite(crowd.lookahead_s)
+            else ""
+        )
+        print(
+            f"crowd: M={num_links:>2} slots ({crowd.cavs} CAVs, K={config.channel.num_rbs}, "
+            f"{crowd.steps} steps of a live period): env step {1e3 * crowd.env_step_s:.1f} ms, "
+            f"max rate {1e3 * crowd.max_rate_s:.1f} ms/decision, oracle "
+            f"{1e3 * crowd.oracle_s:.0f} ms/decision = {crowd.steps * crowd.oracle_s:.1f} "
+            f"s/period{lookahead}"
         )
     if source is None:
         print("env: pass --data RECORDING to time environment steps")
