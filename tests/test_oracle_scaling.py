@@ -174,6 +174,35 @@ def test_lookahead_takes_the_continuation_of_least_final_loss():
     assert last.rb_index.tolist() == options[0].rb_index.tolist()  # the last step: myopic
     with pytest.raises(ValueError, match="rollout_losses"):
         lookahead.allocate(fake.context())
+    crowded = FakeLookAhead(np.random.default_rng(0), 12, 2).context()
+    with pytest.raises(ValueError, match="up to 8 link slots"):
+        lookahead.allocate(crowded._replace(rollout_losses=lambda r, p, policy: None))
+
+
+@pytest.mark.slow
+def test_run_allocates_a_crowded_rsu_with_every_method(tmp_path, capsys):
+    """`run --config` at 12 link slots, 3 RBs and a connected share of 0.45: every baseline,
+    the oracle (its search: 9^12 joint actions) and the bounds, one period; the oracle's L_det
+    at the end is below Random's and Max Rate's."""
+    import pandas as pd
+
+    from racooper_sumo.cli import main
+
+    config = tmp_path / "crowd.toml"
+    config.write_text("[channel]\nnum_links = 12\nnum_rbs = 3\n[traffic]\ncav_penetration = 0.45\n")
+    methods = (
+        "random,max_rate,max_features,max_value,weighted_max_rate,oracle,rsu_alone,all_features"
+    )
+    out = tmp_path / "o"
+    code = main(["run", "--config", str(config), "--methods", methods, "--episodes", "1",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    summary = pd.read_csv(out / "summary.csv").set_index("method")
+    assert set(summary.index) == set(methods.split(","))
+    assert summary.loc["oracle", "det_loss"] < summary.loc["random", "det_loss"]
+    assert summary.loc["oracle", "det_loss"] < summary.loc["max_rate", "det_loss"]
+    episodes = pd.read_csv(out / "episodes.csv")
+    assert (episodes["num_cavs"] > 8).all()
 
 
 # --- continuations on a real period --------------------------------------------------------

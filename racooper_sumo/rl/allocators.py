@@ -15,7 +15,10 @@ Baselines (paper Section V-A):
   RB, at the maximum power; the other links stay silent.
 
 Beyond the paper: Max Value (the K links of most remaining value v_m, Eq. 19, which weighs the
-RSU's request), value-weighted Max Rate, and the oracle (the ground truth's loss drop).
+RSU's request), value-weighted Max Rate, and two yardsticks on the ground truth: the oracle
+(each step's least true L_det; exhaustive while (K P)^M is small, `oracle_search` beyond) and
+the look-ahead oracle (the oracle's best few actions weighed by their continuations to the
+period's end).
 """
 
 from __future__ import annotations
