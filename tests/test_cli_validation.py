@@ -86,7 +86,8 @@ CASES = [
     (["run", "--config", "{two_levels}", "--methods", "racooper"], "power levels [23, -100]"),
     (["run", "--config", "{four_levels}", "--methods", "racooper"], "power levels"),
     (["run", "--config", "{four_levels}", "--methods", "flat_ppo"], "power levels"),
-    (["run", "--config", "{five_cavs}", "--methods", "racooper"], "configured M=5"),
+    # A set network runs at any M (a note, not a refusal); a flat state fixes M.
+    (["run", "--config", "{five_cavs}", "--methods", "flat_ppo"], "configured M=5"),
     (["run", "--config", "{one_cav}", "--methods", "flat_ppo"], "configured M=1"),
     (["run", "--config", "{four_rbs}", "--methods", "racooper"], "K=4"),
     (["run", "--config", "{two_levels}", "--policy", str(DEFAULT_POLICY)], "--policy"),
