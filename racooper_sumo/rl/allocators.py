@@ -416,7 +416,18 @@ ORACLE_TOLERANCE = 1e-9
 it the candidates' float32 heads do not tell two losses apart."""
 
 ORACLE_STARTS = 3
-"""Starts of `oracle_search`: the links of least L_det alone, each at its best (RB, power)."""
+"""Starts of `oracle_search` up to `ORACLE_WIDE_LINKS` real links: the links of least L_det
+alone, each at its best (RB, power); each start is left both ways (`ORACLE_RULES`)."""
+
+ORACLE_RULES = (False, True)
+"""The two ways `oracle_search` leaves each start: to the best candidate, or growing (only to
+candidates that cover the current action) until no candidate covers it."""
+
+ORACLE_WIDE_LINKS = 6
+"""Real links beyond which `oracle_search` makes one descent (the best link's start, to the
+best candidate) instead of six: on live periods at M = 8 (80 steps) and 16 (40 steps at K = 2,
+40 at K = 4) the one descent found the six's loss at every step, at 0.4x their cost; up to
+6 links the extra descents find the exhaustive oracle's loss where one misses it (M = 4)."""
 
 ORACLE_IDLE_MOVES = 2
 """Moves `oracle_search` makes past an action of no better candidate (to the best candidate
@@ -563,15 +574,17 @@ def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation
     the most, i.e. whose budgets (`AllocationContext.budgets_after`) no other action covers
     (at least as much on every link, more on one). Moves: a link's other RB, power or
     silence; a link taking an RB with the links on it silenced, or with one of them at
-    another power; two links trading their (RB, power). From every link silent, each move
-    goes to a candidate covering the current action (the least L_det of them) while one
-    does, so the budgets grow; at an action no candidate covers, to the candidate of least
-    L_det while it is lower by more than `ORACLE_TOLERANCE`. It ends at an action covered
-    by none of its candidates with no better candidate, keeping the best such action seen
-    (the search never returns to an action already left). Last, the exhaustive oracle's
-    tie-break, locally: single-link changes to the same budgets (so the same L_det) that
-    raise the sum rate on the decision-time CSI. Against the exhaustive oracle on real
-    periods: tests/test_oracle_scaling.py.
+    another power; two links trading their (RB, power). Descents start from the
+    `ORACLE_STARTS` links of least L_det alone, each at its best (RB, power) (one start
+    beyond `ORACLE_WIDE_LINKS` links). While a candidate covers the current action, a move
+    goes to the candidate of least L_det (or, growing, `ORACLE_RULES`, to the best of those
+    covering it); at an action no candidate covers, to the candidate of least L_det where
+    it is lower by more than `ORACLE_TOLERANCE`, else, at most `ORACLE_IDLE_MOVES` times in
+    a row, to the best candidate of budgets not met yet (a short tabu walk). No action is
+    visited twice; each descent keeps its best action that no candidate covers, and the
+    best descent wins. Last, the exhaustive oracle's tie-break, locally: single-link changes
+    to the same budgets (so the same L_det) that raise the sum rate on the decision-time
+    CSI. Against the exhaustive oracle on real periods: tests/test_oracle_scaling.py.
 
     Returns the action found, then up to ``count - 1`` others of its last batch, one for each
     next least L_det (the look-ahead oracle's candidates).
@@ -653,18 +666,20 @@ def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation
             rb, power = all_rb[best], all_power[best]
         return kept, others
 
-    # Starts: the ORACLE_STARTS best first links (each alone, at its best RB and power).
+    # Starts: the best first links (each alone, at its best RB and power).
     first_rb, first_power = _single_moves(rb, power, active, num_rbs, num_powers, False)
     _, first_losses = losses_of(first_rb, first_power)
+    wide = active.size > ORACLE_WIDE_LINKS
+    count_starts, rules = (1, ORACLE_RULES[:1]) if wide else (ORACLE_STARTS, ORACLE_RULES)
     starts: list[int] = []
     for row in np.argsort(first_losses, kind="stable"):
         link = int(np.flatnonzero(first_rb[row] != NO_RB)[0])
         taken = any(first_rb[start, link] != NO_RB for start in starts)
-        if np.isfinite(first_losses[row]) and not taken and len(starts) < ORACLE_STARTS:
+        if np.isfinite(first_losses[row]) and not taken and len(starts) < count_starts:
             starts.append(int(row))
     kept, others = None, []
     for start in starts:
-        for grow in (False, True):
+        for grow in rules:
             found, near = descend(first_rb[start], first_power[start], grow)
             if found is not None and (kept is None or found[0] < kept[0] - ORACLE_TOLERANCE):
                 kept, others = found, near
