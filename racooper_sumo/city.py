@@ -47,11 +47,8 @@ from racooper_sumo.rl.city_evaluate import CROSS_STREAM, _interference_of, rsu_s
 from racooper_sumo.rl.env import (
     OBS_BOUND,
     VALUE_SCALE,
-    _recv,
-    _send,
-    close_worker,
+    WorkerClient,
     serve,
-    spawn_worker,
 )
 from racooper_sumo.rl.evaluate import _streams
 from racooper_sumo.rl.period import CollaborativePeriods, observation
@@ -271,7 +268,7 @@ class CityParallelEnv(ParallelEnv):
         self.agents = []
 
 
-class CityScansWorker:
+class CityScansWorker(WorkerClient):
     """A city's SUMO run and LiDAR scans (`live.CityScenes.scan`) in a worker process of its
     own: libsumo runs one simulation per process, so a second city env in a process runs its
     SUMO here. The backbone stays with the env (the worker sends the voxelised scans), so a
@@ -281,29 +278,13 @@ class CityScansWorker:
     caller's script needs no ``if __name__ == "__main__"`` guard. ``start`` (re)starts its SUMO.
     """
 
+    what = "city worker"
+    reraised = {"ScenarioError": ScenarioError, "ValueError": ValueError}
+
     def __init__(self) -> None:
-        self._process, self._conn = spawn_worker("racooper_sumo.city", "city_worker_main")
+        super().__init__("racooper_sumo.city", "city_worker_main")
         self.rsu_xy_m = np.zeros((0, 2))
         """RSU positions [m] of the run started last, shape [R, 2]."""
-
-    def _call(self, command: str, argument=None):
-        if self._process is None:
-            raise RuntimeError("this city worker is closed")
-        try:
-            _send(self._conn, (command, argument))
-            status, payload = _recv(self._conn)
-        except (EOFError, OSError):
-            raise RuntimeError(
-                f"city worker (pid {self._process.pid}) ended unexpectedly"
-            ) from None
-        if status == "error":
-            kind, message = payload
-            if kind == "ScenarioError":  # a bad net reads as it would in this process
-                raise ScenarioError(message)
-            if kind == "ValueError":
-                raise ValueError(message)
-            raise RuntimeError(f"city worker: {kind}: {message}")
-        return payload
 
     def start(
         self,
@@ -320,14 +301,6 @@ class CityScansWorker:
         """`live.CityScenes.scan` in the worker."""
         return self._call("scan", advance_s)
 
-    def close(self) -> None:
-        if self._process is None:
-            return
-        close_worker(self._conn, self._process)
-        self._process = None
-
-    def __del__(self) -> None:
-        self.close()
 
 
 def city_worker_main(fd: int) -> None:

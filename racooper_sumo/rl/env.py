@@ -43,6 +43,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 
 from racooper_sumo.config import SimConfig
+from racooper_sumo.mobility import sumo_running_here
 from racooper_sumo.perception.detector import EncodedBatch, encode_batch, load_detector
 from racooper_sumo.phy.channel import V2IChannel
 from racooper_sumo.phy.period_channel import draw_period_channel
@@ -227,41 +228,35 @@ def live_worker_main(fd: int) -> None:
             frames.close()
 
 
-class LiveFramesWorker:
-    """`LiveFrames` in a worker process, with the same ``next`` / ``close``;
-    ``restart(seed_seq)`` starts its SUMO over from a seed.
+class WorkerClient:
+    """The parent's side of a worker process (`spawn_worker`, answered by `serve`): ``_call``
+    sends one command and returns its answer, ``close`` ends the worker. ``what`` names the
+    worker in errors; ``reraised``: the exception types (by name) that a worker's error is
+    raised as here, so that, say, a bad net reads as it would in this process; any other error
+    is a RuntimeError."""
 
-    The worker is a fresh interpreter (``python -c``), not a multiprocessing child, so the
-    caller's script needs no ``if __name__ == "__main__"`` guard; the two talk over a socket
-    pair with multiprocessing's pickling connection.
-    """
+    what = "worker"
+    reraised: dict[str, type[Exception]] = {}
 
-    def __init__(self, config: SimConfig, net_path: Path, detector) -> None:
-        self._process, self._conn = spawn_worker("racooper_sumo.rl.env", "live_worker_main")
-        _send(self._conn, (config, Path(net_path), *detector_message(detector)))
+    def __init__(self, module: str, entry: str) -> None:
+        self._process, self._conn = spawn_worker(module, entry)
 
     def _call(self, command: str, argument=None):
         if self._process is None:
-            raise RuntimeError("this live frame worker is closed")
+            raise RuntimeError(f"this {self.what} is closed")
         try:
             _send(self._conn, (command, argument))
             status, payload = _recv(self._conn)
         except (EOFError, OSError):
             raise RuntimeError(
-                f"live frame worker (pid {self._process.pid}) ended unexpectedly"
+                f"{self.what} (pid {self._process.pid}) ended unexpectedly"
             ) from None
         if status == "error":
-            raise RuntimeError(f"live frame worker: {payload[0]}: {payload[1]}")
+            kind, message = payload
+            if kind in self.reraised:
+                raise self.reraised[kind](message)
+            raise RuntimeError(f"{self.what}: {kind}: {message}")
         return payload
-
-    def restart(self, seed_seq: np.random.SeedSequence) -> None:
-        self._call("restart", seed_seq)
-
-    def next(self) -> _PeriodFrame:
-        fields, encoded = self._call("next")
-        values = dict(zip(_PeriodFrame.__slots__, fields, strict=True))
-        values["encoded"] = EncodedBatch(*(torch.from_numpy(a) for a in encoded))
-        return _PeriodFrame(**values)
 
     def close(self) -> None:
         if self._process is None:
@@ -273,10 +268,29 @@ class LiveFramesWorker:
         self.close()
 
 
-def _sumo_running_here() -> bool:
-    import libsumo
+class LiveFramesWorker(WorkerClient):
+    """`LiveFrames` in a worker process, with the same ``next`` / ``close``;
+    ``restart(seed_seq)`` starts its SUMO over from a seed.
 
-    return bool(libsumo.simulation.isLoaded())
+    The worker is a fresh interpreter (``python -c``), not a multiprocessing child, so the
+    caller's script needs no ``if __name__ == "__main__"`` guard; the two talk over a socket
+    pair with multiprocessing's pickling connection.
+    """
+
+    what = "live frame worker"
+
+    def __init__(self, config: SimConfig, net_path: Path, detector) -> None:
+        super().__init__("racooper_sumo.rl.env", "live_worker_main")
+        _send(self._conn, (config, Path(net_path), *detector_message(detector)))
+
+    def restart(self, seed_seq: np.random.SeedSequence) -> None:
+        self._call("restart", seed_seq)
+
+    def next(self) -> _PeriodFrame:
+        fields, encoded = self._call("next")
+        values = dict(zip(_PeriodFrame.__slots__, fields, strict=True))
+        values["encoded"] = EncodedBatch(*(torch.from_numpy(a) for a in encoded))
+        return _PeriodFrame(**values)
 
 
 class RecordedFrames:
@@ -561,7 +575,7 @@ class BatchedRACooperEnv:
                 self._live.restart(frame_seq)
             else:
                 self.close()
-                if _sumo_running_here():  # another live env holds this process's libsumo
+                if sumo_running_here():  # another live env holds this process's libsumo
                     self._live = LiveFramesWorker(config, net, self.detector)
                     self._live.restart(frame_seq)
                 else:
