@@ -153,15 +153,7 @@ def joint_rates_bps(context: AllocationContext) -> tuple[np.ndarray, np.ndarray,
     indices [N, M] (N = (K P)^M), in one vectorised call of Eq. (12)."""
     num_links, num_rbs = context.gain_lin.shape
     rb_index, power_index = joint_actions(num_links, num_rbs, len(context.power_levels_w))
-    rates_bps = link_rates_bps(
-        context.gain_lin[None],
-        rb_index,
-        context.power_levels_w[power_index],
-        context.noise_w,
-        context.rb_bandwidth_hz,
-        link=context.link,
-    )
-    return rates_bps, rb_index, power_index
+    return _rates(context, rb_index, power_index), rb_index, power_index
 
 
 EXHAUSTIVE_MAX_ACTIONS = 2000
