@@ -546,6 +546,20 @@ def docs_section(task_name: str, seeds: Sequence[int], episodes: int, digest: st
     return "\n".join(lines)
 
 
+def docs_sections() -> dict[str, str]:
+    """Every shipped task's reference table (`docs_section`) at its own protocol, by task."""
+    from racooper_sumo.tasks import load_task, task_names
+
+    sections = {}
+    for name in task_names():
+        task = load_task(name)
+        digest = config_digest(task.config(), task.net)
+        sections[name] = docs_section(
+            name, task.protocol.seed_list, task.protocol.episodes, digest
+        )
+    return sections
+
+
 def replace_docs_sections(text: str, sections: Mapping[str, str]) -> str:
     """``text`` with each task's block between its `docs_marker` lines replaced by its section;
     a task without both markers is refused (the page names where each table goes)."""

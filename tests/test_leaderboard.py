@@ -195,16 +195,8 @@ def test_markdown_table_shows_percent_and_signed_differences():
 
 
 def test_docs_page_holds_every_tasks_table_as_the_shipped_rows_make_it():
-    from racooper_sumo.tasks import load_task, task_names
-
     page = (ROOT / "docs" / "leaderboard.md").read_text()
-    sections = {}
-    for name in task_names():
-        task = load_task(name)
-        digest = lb.config_digest(task.config(), task.net)
-        sections[name] = lb.docs_section(
-            name, task.protocol.seed_list, task.protocol.episodes, digest
-        )
+    sections = lb.docs_sections()
     assert lb.replace_docs_sections(page, sections) == page, (
         "docs/leaderboard.md is not what the shipped rows give; run "
         "`racooper-sumo leaderboard --docs docs/leaderboard.md`"

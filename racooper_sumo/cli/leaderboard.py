@@ -124,17 +124,10 @@ def _write_docs(args: argparse.Namespace) -> int:
     """``--docs FILE``: every task's reference table rewritten in FILE from the shipped rows."""
     from racooper_sumo import leaderboard as lb
     from racooper_sumo.io import write_text_atomic
-    from racooper_sumo.tasks import load_task, task_names
 
     if not args.docs.is_file():
         raise UsageError(f"--docs {args.docs}: not found; pass the page (docs/leaderboard.md)")
-    sections = {}
-    for name in task_names():
-        task = load_task(name)
-        digest = lb.config_digest(task.config(), task.net)
-        sections[name] = lb.docs_section(
-            name, task.protocol.seed_list, task.protocol.episodes, digest
-        )
+    sections = lb.docs_sections()
     text = lb.replace_docs_sections(args.docs.read_text(), sections)
     write_text_atomic(text, args.docs)
     print(f"wrote the tables of {', '.join(sections)} in {args.docs}")
