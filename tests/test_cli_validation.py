@@ -36,6 +36,7 @@ def _files(tmp: Path) -> dict[str, Path]:
         "five_cavs": "[channel]\nnum_links = 5\n",
         "one_cav": "[channel]\nnum_links = 1\n",
         "four_rbs": "[channel]\nnum_rbs = 4\n",
+        "nine_cavs": "[channel]\nnum_links = 9\n",
         "rate_model": '[channel]\nrate_model = "capped"\n',
     }
     from racooper_sumo.scenario import BUNDLED_NET
@@ -91,6 +92,15 @@ CASES = [
     (["run", "--config", "{one_cav}", "--methods", "flat_ppo"], "configured M=1"),
     (["run", "--config", "{four_rbs}", "--methods", "racooper"], "K=4"),
     (["run", "--config", "{two_levels}", "--policy", str(DEFAULT_POLICY)], "--policy"),
+    # The look-ahead's link limit is refused with the arguments, not at its first decision.
+    (
+        ["run", "--config", "{nine_cavs}", "--methods", "random,oracle_lookahead"],
+        "--methods oracle_lookahead: runs up to 8 link slots",
+    ),
+    (
+        ["experiment", "ap", "--config", "{nine_cavs}", "--methods", "oracle_lookahead"],
+        "--methods oracle_lookahead: runs up to 8 link slots",
+    ),
     (["run", "--rsu-junction", "nope"], "--rsu-junction nope: no such junction"),
     (["run", "--net", "{bad_light}", "--methods", "random"], "SUMO rejected net"),
     (["run", "--net", "{random}"], "not a readable SUMO network"),

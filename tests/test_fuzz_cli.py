@@ -21,8 +21,9 @@ FULL_RUNS = 4
 """Fully valid draws that run a simulation; further valid draws are not run."""
 BUDGET_S = 60.0
 
-METHODS = ["random", "max_rate", "max_features", "weighted_max_rate", "rsu_alone",
-           "all_features", "racooper", "flat_ppo", "oracle_x", ""]  # fmt: skip
+METHODS = ["random", "max_rate", "max_features", "max_value", "weighted_max_rate", "oracle",
+           "oracle_lookahead", "rsu_alone", "all_features", "racooper", "flat_ppo", "oracle_x",
+           ""]  # fmt: skip
 
 # option: (valid values, invalid values)
 RUN_OPTIONS = {

@@ -41,7 +41,13 @@ import numpy as np
 
 from racooper_sumo.config import SimConfig
 from racooper_sumo.phy.units import db_to_lin, dbm_to_w
-from racooper_sumo.rl.allocators import NO_RB, Allocation, AllocationContext, Allocator
+from racooper_sumo.rl.allocators import (
+    LOOKAHEAD_MAX_LINKS,
+    NO_RB,
+    Allocation,
+    AllocationContext,
+    Allocator,
+)
 
 PLUGIN_GROUP = "racooper_sumo.allocators"
 """Entry-point group under which installed packages register allocators."""
@@ -295,6 +301,19 @@ def parse_methods(
     return specs
 
 
+def _check_builtin_links(where: str, name: str, config: SimConfig | None) -> None:
+    """Refuse, at argument time, a built-in that refuses ``config``'s link slots at its first
+    decision (``oracle_lookahead`` beyond `allocators.LOOKAHEAD_MAX_LINKS`)."""
+    if config is None or name != "oracle_lookahead":
+        return
+    if config.channel.num_links > LOOKAHEAD_MAX_LINKS:
+        raise PluginError(
+            where,
+            f"runs up to {LOOKAHEAD_MAX_LINKS} link slots, the configuration has "
+            f"channel.num_links = {config.channel.num_links}; use oracle (myopic, any M)",
+        )
+
+
 def parse_method_items(
     items: Iterable[str],
     config: SimConfig | None = None,
@@ -324,6 +343,7 @@ def parse_method_items(
                 where, "the name before = must be letters, digits and _ . + - (ALIAS=SPEC)"
             )
         if spec in known:
+            _check_builtin_links(where, spec, config)
             if alias is not None:
                 raise PluginError(
                     where, f"{spec} is a built-in method and runs under its own name; aliases "
