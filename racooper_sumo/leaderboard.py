@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.resources
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -67,13 +67,20 @@ NOT_METRICS = ("x", "seed", "method", "episodes", "periods", "config_digest", "c
 """Columns of a per-seed row that describe it rather than measure it."""
 
 
-def kind_of(method: str) -> str:
-    """``heuristic``, ``learned``, ``yardstick``, ``bound`` or (any other name) ``plugin``."""
-    for kind, names in (("heuristic", HEURISTICS), ("learned", LEARNED),
+def kind_of(method: str, learned: Iterable[str] = ()) -> str:
+    """``heuristic``, ``learned`` (`LEARNED` and the names in ``learned``: ``--policy`` files,
+    a task's own policies), ``yardstick``, ``bound`` or (any other name) ``plugin``."""
+    for kind, names in (("heuristic", HEURISTICS), ("learned", (*LEARNED, *learned)),
                         ("yardstick", YARDSTICKS), ("bound", BOUNDS)):  # fmt: skip
         if method in names:
             return kind
     return "plugin"
+
+
+def kinds_with(learned: Iterable[str]) -> Callable[[str], str]:
+    """`kind_of` with the HPPO policies ``learned`` (by method name) counted as learned."""
+    names = tuple(learned)
+    return lambda method: kind_of(method, names)
 
 
 # -- what a row was made under -------------------------------------------------------------
@@ -466,17 +473,20 @@ def run_leaderboard(
             f"{digest}, seeds {seeds_text(seeds)}, {episodes} periods); only the run's methods "
             "are ranked"
         )
-    return Leaderboard(leaderboard_table(merged.rows), merged.rows, notes, run, digest, code)
+    table = leaderboard_table(merged.rows, kinds_with(dict(policies or {})))
+    return Leaderboard(table, merged.rows, notes, run, digest, code)
 
 
 def reference_board(task_name: str, seeds: Sequence[int], episodes: int, digest: str,
-                    reference: pd.DataFrame | None = None) -> Leaderboard:  # fmt: skip
-    """The leaderboard of the shipped reference rows alone (nothing runs)."""
+                    reference: pd.DataFrame | None = None,
+                    learned: Iterable[str] = ()) -> Leaderboard:  # fmt: skip
+    """The leaderboard of the shipped reference rows alone (nothing runs); ``learned``: the
+    task's own policies' names beyond `LEARNED`."""
     if reference is None:
         reference = load_reference(task_name)
     matching = matching_reference(reference, seeds, episodes, digest)
     rows = matching.assign(source="reference")
-    table = leaderboard_table(rows) if not rows.empty else pd.DataFrame()
+    table = leaderboard_table(rows, kinds_with(learned)) if not rows.empty else pd.DataFrame()
     return Leaderboard(table, rows, [], rows.iloc[0:0], digest, "")
 
 
@@ -525,10 +535,11 @@ def docs_marker(task_name: str) -> tuple[str, str]:
 
 
 def docs_section(task_name: str, seeds: Sequence[int], episodes: int, digest: str,
-                 reference: pd.DataFrame | None = None) -> str:  # fmt: skip
+                 reference: pd.DataFrame | None = None,
+                 learned: Iterable[str] = ()) -> str:  # fmt: skip
     """The markdown a docs page holds between `docs_marker`: the reference table of the task at
     its test protocol, with the dates and code digests its rows were made with."""
-    board = reference_board(task_name, seeds, episodes, digest, reference)
+    board = reference_board(task_name, seeds, episodes, digest, reference, learned)
     if board.rows.empty:
         return (
             f"No reference rows shipped yet at seeds {seeds_text(seeds)} x {episodes} periods "
@@ -555,8 +566,9 @@ def docs_sections() -> dict[str, str]:
         task = load_task(name)
         digest = config_digest(task.config(), task.net)
         sections[name] = docs_section(
-            name, task.protocol.seed_list, task.protocol.episodes, digest
-        )
+            name, task.protocol.seed_list, task.protocol.episodes, digest,
+            learned=task.policy_paths,
+        )  # fmt: skip
     return sections
 
 

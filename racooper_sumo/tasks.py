@@ -8,6 +8,7 @@ A task is ``racooper_sumo/tasks/<name>.toml`` (package data), so a new one needs
     rsu_junction = "all"        # optional: one id, "all" or a comma list (default: main one)
     reference_methods = ["random", "max_rate", ...]
     policy = "racooper_paper.pt"   # optional: the task's own `racooper` file in racooper_sumo/data
+    policies = { other = "racooper_other.pt" }   # optional: more shipped HPPO files, by name
     notes = "which open values decide an outcome, sources"
     [protocol]                  # optional: the test protocol (defaults 0 / 10 / 60)
     first_seed = 0
@@ -44,7 +45,8 @@ TASK_SUFFIX = ".toml"
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 """A shipped task's name (its file's stem): lower case, digits and underscores."""
 
-TASK_KEYS = ("description", "net", "rsu_junction", "reference_methods", "policy", "notes")
+TASK_KEYS = ("description", "net", "rsu_junction", "reference_methods", "policy", "policies",
+             "notes")  # fmt: skip
 """Keys of a task file's ``[task]`` table."""
 
 REQUIRED_TASK_KEYS = ("description", "net", "reference_methods")
@@ -82,6 +84,9 @@ class Task:
     policy: str | None = None
     """File name in racooper_sumo/data of the task's own shipped `racooper` policy (None: the
     default shipped one)."""
+    policies: dict[str, str] = field(default_factory=dict)
+    """More shipped HPPO policies of the task, method name -> file name in racooper_sumo/data
+    (a candidate the task's selection did not choose keeps its rows under its name)."""
     notes: str = ""
     source: Path | None = None
     """The task file."""
@@ -109,14 +114,26 @@ class Task:
         """The shipped file of `policy`, or None."""
         if self.policy is None:
             return None
-        # The package's data folder (rl.policies.PACKAGE_DATA), read without importing rl:
-        # the package's __init__ imports this module to register the gymnasium ids.
-        return Path(str(resources.files("racooper_sumo") / "data")) / self.policy
+        return _data_file(self.policy)
+
+    @property
+    def policy_paths(self) -> dict[str, Path]:
+        """Every shipped policy of the task by method name: `policy` as ``racooper``, then
+        `policies`."""
+        named = {} if self.policy is None else {"racooper": self.policy}
+        return {name: _data_file(file) for name, file in {**named, **self.policies}.items()}
 
     @property
     def env_id(self) -> str:
         """This task's gymnasium id, ``racooper_sumo/RACooper-<Name>-v0``."""
         return env_id_of(self.name)
+
+
+def _data_file(name: str) -> Path:
+    """The shipped file ``name`` of the package's data folder (rl.policies.PACKAGE_DATA), read
+    without importing rl: the package's __init__ imports this module to register the gymnasium
+    ids."""
+    return Path(str(resources.files("racooper_sumo") / "data")) / name
 
 
 def merge_overrides(base: dict, top: dict) -> dict:
@@ -185,6 +202,15 @@ def parse_task(name: str, text: str, path: Path) -> Task:
     notes = _string(table, "notes", where, default="")
     rsu_junction = _string(table, "rsu_junction", where, default=None)
     policy = _string(table, "policy", where, default=None)
+    policies = table.get("policies", {})
+    if not isinstance(policies, dict) or not all(
+        isinstance(n, str) and NAME_PATTERN.fullmatch(n) and n != "racooper"
+        and isinstance(f, str) and f for n, f in policies.items()
+    ):  # fmt: skip
+        raise ConfigError(
+            f"{where}: task.policies={policies!r} must be a table of method names (lower case, "
+            'not racooper: that one is task.policy) to file names, e.g. { other = "other.pt" }'
+        )
     methods = table["reference_methods"]
     if (
         not isinstance(methods, list)
@@ -226,6 +252,7 @@ def parse_task(name: str, text: str, path: Path) -> Task:
         protocol=Protocol(**values),
         reference_methods=tuple(methods),
         policy=policy,
+        policies=dict(policies),
         notes=notes.strip(),
         source=path,
     )
@@ -234,6 +261,12 @@ def parse_task(name: str, text: str, path: Path) -> Task:
             f"{where}: task.policy={policy!r}: no such file in racooper_sumo/data; name a "
             "shipped policy file or leave task.policy out"
         )
+    for name, file in task.policies.items():
+        if not task.policy_paths[name].is_file():
+            raise ConfigError(
+                f"{where}: task.policies.{name}={file!r}: no such file in racooper_sumo/data; "
+                "name a shipped policy file"
+            )
     return task
 
 

@@ -298,3 +298,32 @@ def test_leaderboard_ranks_a_plugin_against_the_shipped_rows_end_to_end(tmp_path
     page = (out / "leaderboard.md").read_text()
     assert "seeds 0-1 (2), 2 live periods a seed" in page and "`proportional_fair`" in page
     assert "proportional_fair" in done.stdout
+
+
+@pytest.mark.slow
+def test_a_trained_policy_file_is_ranked_as_learned_and_pairs_with_the_shipped_rows(tmp_path):
+    # The shipped policy under another name: deterministic, so its rows are racooper's to the
+    # bit (a method's name keys only its own random stream, which an HPPO policy does not use).
+    out = tmp_path / "out"
+    policy = f"{ROOT}/racooper_sumo/data/racooper_hppo.pt"
+    done = _cli("--task", "default", "--policy", f"mine={policy}", "--seeds", "2",
+                "--episodes", "2", "--out", str(out), cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    table = pd.read_csv(out / "leaderboard.csv").set_index("method")
+    assert (table.loc["mine", "kind"], table.loc["mine", "source"]) == ("learned", "run")
+    assert set(table.drop(index="mine")["source"]) == {"reference"}  # only the policy ran
+    rows = pd.read_csv(out / "leaderboard_rows.csv").set_index(["method", "seed"])
+    for column in ("ap50", "ap70", "det_loss", "sum_rate_mbps"):
+        assert rows.loc["mine", column].tolist() == rows.loc["racooper", column].tolist()
+    assert f"--policy mine={policy}" in (out / "leaderboard.md").read_text()
+
+
+def test_a_policy_name_taken_by_a_built_in_is_refused_in_one_line(tmp_path):
+    policy = f"{ROOT}/racooper_sumo/data/racooper_hppo.pt"
+    done = _cli("--policy", f"max_rate={policy}", "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        f"racooper-sumo: error: --policy 'max_rate={policy}': the name max_rate is taken; "
+        "choose another method name"
+    )
+    assert not (tmp_path / "out").exists()

@@ -67,6 +67,7 @@ def test_the_shipped_tasks_load_with_their_values():
 
 
 def test_the_shipped_learned_policies_fit_every_task_that_lists_them():
+    from racooper_sumo.experiments import named_policies
     from racooper_sumo.rl.policies import load_learned
 
     for name in task_names():
@@ -74,6 +75,8 @@ def test_the_shipped_learned_policies_fit_every_task_that_lists_them():
         learned = [m for m in ("racooper", "flat_ppo") if m in task.reference_methods]
         found = load_learned(task.policy_path, None, task.config().channel, learned)
         assert set(learned) <= set(found.factories), (name, found.left_out)
+        own = named_policies({n: str(p) for n, p in task.policy_paths.items()}, task.config())
+        assert set(own) == set(task.policy_paths), name
 
 
 @pytest.mark.parametrize(
@@ -101,6 +104,16 @@ def test_the_shipped_learned_policies_fit_every_task_that_lists_them():
         ),
         ("[task]\ndescription = 'x'\nreference_methods = ['random']\n", "task.net: missing"),
         ("[tasks]\n", "tasks: unknown key; known: task, protocol, config"),
+        (
+            "[task]\ndescription = 'x'\nnet = 'intersection'\nreference_methods = ['random']\n"
+            "policies = { racooper = 'racooper_hppo.pt' }\n",
+            "task.policies={'racooper': 'racooper_hppo.pt'} must be a table of method names",
+        ),
+        (
+            "[task]\ndescription = 'x'\nnet = 'intersection'\nreference_methods = ['random']\n"
+            "policies = { other = 'none.pt' }\n",
+            "task.policies.other='none.pt': no such file in racooper_sumo/data",
+        ),
     ],
 )
 def test_a_task_file_is_checked_strictly(tmp_path, text, message):
@@ -123,6 +136,18 @@ def test_a_task_file_of_ones_own_loads_from_a_path(tmp_path):
     assert task.net == (tmp_path / "my.net.xml").resolve()
     assert task.config().traffic.density_veh_per_h == 900.0
     assert task.env_id == "racooper_sumo/RACooper-Crowd-v0"
+    assert task.policy_paths == {}
+
+
+def test_a_tasks_own_policies_are_shipped_files_by_method_name(tmp_path):
+    path = tmp_path / "two.toml"
+    path.write_text(
+        "[task]\ndescription = 'x'\nnet = 'intersection'\nreference_methods = ['random']\n"
+        "policy = 'racooper_paper.pt'\npolicies = { shipped = 'racooper_hppo.pt' }\n"
+    )
+    paths = load_task(str(path)).policy_paths
+    assert list(paths) == ["racooper", "shipped"]
+    assert paths["shipped"].name == "racooper_hppo.pt" and paths["shipped"].is_file()
 
 
 def test_an_unknown_task_is_refused_in_one_line(capsys):

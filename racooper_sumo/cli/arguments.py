@@ -252,3 +252,32 @@ def load_split(args: argparse.Namespace, config: SimConfig):
                 file=sys.stderr,
             )
     return dataset, split, load_samples
+
+
+def named_policies(items: list[str], taken: tuple[str, ...] = ()) -> dict[str, str]:
+    """``--policy NAME=FILE`` options as {name: file}: each an HPPO policy run as method NAME
+    (`experiment`, `leaderboard`); a name of a built-in, of ``taken`` or given twice is
+    refused, as is a file that is not a readable HPPO policy."""
+    from racooper_sumo.rl.allocators import BASELINES
+    from racooper_sumo.rl.evaluate import BOUNDS
+    from racooper_sumo.rl.policies import FlatPPOAllocator, RACooperAllocator, load_hppo_policy
+
+    reserved = {*BASELINES, *BOUNDS, RACooperAllocator.name, FlatPPOAllocator.name, *taken}
+    policies: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not path:
+            raise UsageError(f"--policy {item!r}: expected NAME=FILE, e.g. --policy set=set.pt")
+        if name in reserved or name in policies:
+            raise UsageError(
+                f"--policy {item!r}: the name {name} is taken; choose another method name"
+            )
+        if not Path(path).is_file():
+            raise UsageError(f"--policy {item!r}: {path} not found; pass an HPPO policy file")
+        try:
+            load_hppo_policy(Path(path))
+        except ValueError as exc:
+            raise UsageError(f"--policy {item!r}: {exc}") from None
+        policies[name] = path
+    return policies

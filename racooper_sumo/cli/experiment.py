@@ -13,6 +13,7 @@ from racooper_sumo.cli.arguments import (
     add_task_argument,
     backend_of,
     check_net,
+    named_policies,
     positive_int,
     resolve_data_arguments,
     task_of,
@@ -151,7 +152,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
         return _experiment_crowding(args, out)
     from racooper_sumo.rl.plugins import parse_methods
 
-    policies = _named_policies(args.policy or [])
+    policies = named_policies(args.policy or [])
     # Plug-ins resolved and tried once here (a bad one refused before any point runs); the
     # sweep sends their specs, text, to the processes that run the points.
     specs = parse_methods(args.methods, _task(args).config(args.config), reserved=policies)
@@ -283,33 +284,6 @@ def _point_key(x: object) -> float | str:
         return str(x)
 
 
-def _named_policies(items: list[str]) -> dict[str, str]:
-    """``--policy NAME=FILE`` options as {name: file}: each an HPPO policy run as method NAME."""
-    from racooper_sumo.rl.allocators import BASELINES
-    from racooper_sumo.rl.evaluate import BOUNDS
-    from racooper_sumo.rl.policies import FlatPPOAllocator, RACooperAllocator, load_hppo_policy
-
-    reserved = {*BASELINES, *BOUNDS, RACooperAllocator.name, FlatPPOAllocator.name}
-    policies: dict[str, str] = {}
-    for item in items:
-        name, sep, path = item.partition("=")
-        name = name.strip()
-        if not sep or not name or not path:
-            raise UsageError(f"--policy {item!r}: expected NAME=FILE, e.g. --policy set=set.pt")
-        if name in reserved or name in policies:
-            raise UsageError(
-                f"--policy {item!r}: the name {name} is taken; choose another method name"
-            )
-        if not Path(path).is_file():
-            raise UsageError(f"--policy {item!r}: {path} not found; pass an HPPO policy file")
-        try:
-            load_hppo_policy(Path(path))
-        except ValueError as exc:
-            raise UsageError(f"--policy {item!r}: {exc}") from None
-        policies[name] = path
-    return policies
-
-
 SWEEP_METHODS = (
     "racooper,max_rate,max_features,random,weighted_max_rate,flat_ppo,rsu_alone,all_features"
 )
@@ -343,7 +317,7 @@ def _experiment_crowding(args: argparse.Namespace, out: Path) -> int:
             f"experiment crowding --reference {args.reference}: its paired table subtracts "
             "each point's best heuristic, the rule's reference; drop --reference"
         )
-    policies = _named_policies(args.policy or [])
+    policies = named_policies(args.policy or [])
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     methods += [name for name in policies if name not in methods]
     experiment = _chosen_points(ex.crowding_experiment(args.quick), args.x)

@@ -9,6 +9,7 @@ from pathlib import Path
 from racooper_sumo.cli.arguments import (
     UsageError,
     add_task_argument,
+    named_policies,
     positive_int,
     task_of,
     whole_number,
@@ -19,7 +20,7 @@ from racooper_sumo.cli.output import OutputFolder
 LEADERBOARD_READS = (
     reads(
         "leaderboard",
-        "task methods config seeds episodes first_seed workers out write_reference "
+        "task methods policy config seeds episodes first_seed workers out write_reference "
         "reference_only docs",
     ),
     reads(
@@ -60,7 +61,7 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
     command = _command(task.name, args, seeds, episodes)
     if args.reference_only:
         digest = lb.config_digest(task.config(args.config), task.net)
-        board = lb.reference_board(task.name, seeds, episodes, digest)
+        board = lb.reference_board(task.name, seeds, episodes, digest, learned=task.policy_paths)
         if board.rows.empty:
             raise ValueError(
                 f"--task {task.name} --reference-only: no shipped reference rows at seeds "
@@ -69,8 +70,17 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
             )
         with OutputFolder(out):
             return _report(board, task.name, seeds, episodes, command, out)
-    specs = _methods(args.methods, task.reference_methods, task.config(args.config))
-    policies = {"racooper": str(task.policy_path)} if task.policy_path is not None else {}
+    from racooper_sumo.rl.plugins import MethodSpec
+
+    shipped = {name: str(path) for name, path in task.policy_paths.items()}
+    own = named_policies(args.policy or [], taken=tuple(shipped))
+    policies = {**shipped, **own}
+    if args.methods is None and own:
+        specs = []  # --policy alone: only the given policies run, the rest from the reference
+    else:
+        specs = _methods(args.methods, task.reference_methods, task.config(args.config), policies)
+    specs += [MethodSpec(name, name) for name in own if name not in [s.name for s in specs]]
+    policies = {name: file for name, file in policies.items() if name in {s.name for s in specs}}
     with OutputFolder(out):
         board = lb.run_leaderboard(
             task.name, overrides, task.net, specs, seeds, episodes, out,
@@ -83,12 +93,14 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
         return _report(board, task.name, seeds, episodes, command, out)
 
 
-def _methods(text: str | None, reference_methods: tuple[str, ...], config):
+def _methods(text: str | None, reference_methods: tuple[str, ...], config, policies):
     """The ``--methods`` items as `rl.plugins.MethodSpec` (default: the task's reference
-    methods); every plug-in imported and tried once on ``config`` before anything runs."""
+    methods); every plug-in imported and tried once on ``config`` before anything runs; the
+    names of ``policies`` (HPPO files by method name) count as built-ins."""
     from racooper_sumo.rl.plugins import parse_methods
 
-    return parse_methods(",".join(reference_methods) if text is None else text, config)
+    text = ",".join(reference_methods) if text is None else text
+    return parse_methods(text, config, reserved=policies)
 
 
 def _report(board, task_name: str, seeds: list[int], episodes: int, command: str,
@@ -111,6 +123,8 @@ def _command(task_name: str, args: argparse.Namespace, seeds: list[int], episode
     parts = ["racooper-sumo", "leaderboard", "--task", task_name]
     if args.methods is not None:
         parts += ["--methods", args.methods]
+    for item in args.policy or []:
+        parts += ["--policy", item]
     if args.config is not None:
         parts += ["--config", str(args.config)]
     parts += ["--first-seed", str(seeds[0]), "--seeds", str(len(seeds))]
@@ -150,6 +164,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         help="methods to run: built-in names, module:attr, path/to/file.py:attr or "
         "alias=spec (default: the task's reference methods); the others come from the "
         "reference rows",
+    )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        metavar="NAME=FILE",
+        help="also run the HPPO policy FILE (`racooper-sumo train`'s output) as method NAME, "
+        "ranked as learned (repeatable); without --methods, only the given policies run",
     )
     parser.add_argument("--config", type=Path, help="TOML file over the task's configuration")
     parser.add_argument("--seeds", type=positive_int, help="seeds (default: the task's, 10)")
