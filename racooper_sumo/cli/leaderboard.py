@@ -79,8 +79,9 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
         specs = []  # --policy alone: only the given policies run, the rest from the reference
     else:
         specs = _methods(args.methods, task.reference_methods, task.config(args.config), policies)
-    specs += [MethodSpec(name, name) for name in own if name not in [s.name for s in specs]]
-    policies = {name: file for name, file in policies.items() if name in {s.name for s in specs}}
+    specs += [MethodSpec(name, name) for name in own if name not in {s.name for s in specs}]
+    run = {s.name for s in specs}
+    policies = {name: file for name, file in policies.items() if name in run}  # only those run
     with OutputFolder(out):
         board = lb.run_leaderboard(
             task.name, overrides, task.net, specs, seeds, episodes, out,

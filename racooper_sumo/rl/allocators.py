@@ -372,13 +372,10 @@ class MaxFeaturesAllocator:
         del rng
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        if context.own_untransmitted_cells is None:
-            raise ValueError(
-                "max_features needs each CAV's untransmitted cells "
-                "(AllocationContext.own_untransmitted_cells); run it through "
-                "CollaborativePeriods (racooper-sumo run --methods max_features)"
-            )
-        return _top_links_on_free_rbs(context, np.asarray(context.own_untransmitted_cells))
+        cells = _period_field(
+            context, "own_untransmitted_cells", "max_features", "each CAV's untransmitted cells"
+        )
+        return _top_links_on_free_rbs(context, np.asarray(cells))
 
 
 class MaxValueAllocator:
@@ -431,13 +428,21 @@ ORACLE_MAX_MOVES = 200
 search stops on its own well before: a handful of moves a link)."""
 
 
-def _loss_oracle_inputs(context: AllocationContext):
-    if context.det_loss_after is None:
+def _period_field(context: AllocationContext, field: str, method: str, what: str):
+    """``context.<field>``, which only `CollaborativePeriods` fills (ground truth, or what
+    the period knows of the CAVs): refused, naming ``method`` and ``what`` it needs, when
+    absent."""
+    value = getattr(context, field)
+    if value is None:
         raise ValueError(
-            "the oracle needs the ground-truth look-ahead (AllocationContext.det_loss_after); "
-            "run it through CollaborativePeriods (racooper-sumo run --methods oracle)"
+            f"{method} needs {what} (AllocationContext.{field}); run it through "
+            f"CollaborativePeriods (racooper-sumo run --methods {method})"
         )
-    return context.det_loss_after
+    return value
+
+
+def _loss_oracle_inputs(context: AllocationContext):
+    return _period_field(context, "det_loss_after", "oracle", "the ground-truth look-ahead")
 
 
 def _exhaustive_oracle(
@@ -582,12 +587,7 @@ def oracle_search(context: AllocationContext, count: int = 1) -> list[Allocation
     next least L_det (the look-ahead oracle's candidates).
     """
     det_loss_after = _loss_oracle_inputs(context)
-    budgets_after = context.budgets_after
-    if budgets_after is None:
-        raise ValueError(
-            "the oracle's search needs the ground-truth budgets "
-            "(AllocationContext.budgets_after); run it through CollaborativePeriods"
-        )
+    budgets_after = _period_field(context, "budgets_after", "oracle", "the ground-truth budgets")
     num_links, num_rbs = context.gain_lin.shape
     num_powers = len(context.power_levels_w)
     active = np.flatnonzero(context.link_mask)
@@ -759,6 +759,18 @@ class OracleLookaheadAllocator:
     """
 
     name = "oracle_lookahead"
+    max_links = LOOKAHEAD_MAX_LINKS
+
+    @classmethod
+    def links_refusal(cls, num_links: int) -> str | None:
+        """Why it cannot run at ``num_links`` link slots, or None: the one check of its link
+        limit, at its decisions and when a command's arguments name it (`rl.plugins`)."""
+        if num_links <= cls.max_links:
+            return None
+        return (
+            f"runs up to {cls.max_links} link slots (channel.num_links), got {num_links}: "
+            "beyond, its continuations cost minutes a period; use oracle (myopic, any M)"
+        )
 
     def __init__(
         self, candidates: int = LOOKAHEAD_CANDIDATES, policy: Allocator | None = None
@@ -770,23 +782,16 @@ class OracleLookaheadAllocator:
         self.policy.reset(rng)
 
     def allocate(self, context: AllocationContext) -> Allocation:
-        if context.rollout_losses is None:
-            raise ValueError(
-                "oracle_lookahead needs the ground-truth continuations "
-                "(AllocationContext.rollout_losses); run it through CollaborativePeriods "
-                "(racooper-sumo run --methods oracle_lookahead)"
-            )
-        num_links = len(context.link_mask)
-        if num_links > LOOKAHEAD_MAX_LINKS:
-            raise ValueError(
-                f"oracle_lookahead runs up to {LOOKAHEAD_MAX_LINKS} link slots "
-                f"(channel.num_links), got {num_links}: beyond, its continuations cost "
-                "minutes a period; use oracle (myopic, any M)"
-            )
+        rollout_losses = _period_field(
+            context, "rollout_losses", self.name, "the ground-truth continuations"
+        )
+        refusal = self.links_refusal(len(context.link_mask))
+        if refusal is not None:
+            raise ValueError(f"{self.name} {refusal}")
         options = oracle_candidates(context, self.candidates)
         if len(options) == 1 or context.step_index >= context.num_steps - 1:
             return options[0]
-        final = context.rollout_losses(
+        final = rollout_losses(
             np.stack([o.rb_index for o in options]),
             np.stack([o.power_index for o in options]),
             self.policy,

@@ -42,7 +42,7 @@ import numpy as np
 from racooper_sumo.config import SimConfig
 from racooper_sumo.phy.units import db_to_lin, dbm_to_w
 from racooper_sumo.rl.allocators import (
-    LOOKAHEAD_MAX_LINKS,
+    BASELINES,
     NO_RB,
     Allocation,
     AllocationContext,
@@ -84,7 +84,6 @@ class MethodSpec(NamedTuple):
 
 def builtin_methods() -> tuple[str, ...]:
     """The names ``--methods`` knows without a spec: baselines, learned methods, bounds."""
-    from racooper_sumo.rl.allocators import BASELINES
     from racooper_sumo.rl.evaluate import BOUNDS
     from racooper_sumo.rl.policies import FlatPPOAllocator, RACooperAllocator
 
@@ -302,16 +301,13 @@ def parse_methods(
 
 
 def _check_builtin_links(where: str, name: str, config: SimConfig | None) -> None:
-    """Refuse, at argument time, a built-in that refuses ``config``'s link slots at its first
-    decision (``oracle_lookahead`` beyond `allocators.LOOKAHEAD_MAX_LINKS`)."""
-    if config is None or name != "oracle_lookahead":
-        return
-    if config.channel.num_links > LOOKAHEAD_MAX_LINKS:
-        raise PluginError(
-            where,
-            f"runs up to {LOOKAHEAD_MAX_LINKS} link slots, the configuration has "
-            f"channel.num_links = {config.channel.num_links}; use oracle (myopic, any M)",
-        )
+    """Refuse, at argument time, a built-in whose class refuses ``config``'s link slots
+    (its ``links_refusal``: ``oracle_lookahead`` beyond its ``max_links``), rather than at its
+    first decision."""
+    refusal = getattr(BASELINES.get(name), "links_refusal", None)
+    why = None if config is None or refusal is None else refusal(config.channel.num_links)
+    if why is not None:
+        raise PluginError(where, why)
 
 
 def parse_method_items(
