@@ -252,7 +252,9 @@ def merge_with_reference(run: pd.DataFrame, reference: pd.DataFrame) -> Merged:
                 "the run's are used"
             )
     others = reference[~reference["method"].isin(ran)].assign(source="reference")
+    # By method and seed, as the shipped files: not in the order the run's seeds finished.
     rows = pd.concat([run, others], ignore_index=True)
+    rows = rows.sort_values(["method", "seed"], kind="stable", ignore_index=True)
     return Merged(rows.drop(columns=[c for c in ("x",) if c in rows]), notes)
 
 
