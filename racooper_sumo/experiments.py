@@ -89,8 +89,11 @@ def _speed(kmh: float) -> dict:
     return {"traffic": {"max_speed_kmh": float(kmh)}}
 
 
-def experiments(quick: bool = False) -> dict[str, Experiment]:
-    """Every sweep experiment; ``quick`` keeps fewer points (for CI and the notebook)."""
+def experiments(quick: bool = False, ap_bandwidth_mhz: float = 3.0) -> dict[str, Experiment]:
+    """Every sweep experiment; ``quick`` keeps fewer points (for CI and the notebook).
+    ``ap`` runs at ``ap_bandwidth_mhz``: the CLI passes the configuration's bandwidth (the
+    task's, under ``--config``), 3 MHz in the default, so that ``experiment ap --task NAME``
+    measures the task's world rather than 3 MHz in it."""
     bandwidths = [2.5, 3.0, 3.5] if quick else [round(2.5 + 0.1 * i, 1) for i in range(11)]
     low_bandwidths = [0.5, 1.5] if quick else [0.5, 1.0, 1.5, 2.0]
     periods = [100, 200] if quick else [100, 150, 180, 200]
@@ -100,9 +103,10 @@ def experiments(quick: bool = False) -> dict[str, Experiment]:
         "ap": Experiment(
             "ap",
             "bandwidth [MHz]",
-            [Point(3.0, _bandwidth(3.0))],
+            [Point(ap_bandwidth_mhz, _bandwidth(ap_bandwidth_mhz))],
             ("ap50", "ap70"),
-            "AP@0.5/0.7 of every method at 3 MHz (paper Table III / Fig. 5)",
+            f"AP@0.5/0.7 of every method at {ap_bandwidth_mhz:g} MHz, the configured bandwidth "
+            "(3 MHz: paper Table III / Fig. 5)",
         ),
         "bandwidth": Experiment(
             "bandwidth",

@@ -171,7 +171,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
             "(experiment regime takes it)"
         )
-    available = ex.experiments(args.quick)
+    available = ex.experiments(args.quick, _configured_bandwidth_mhz(args))
     chosen = {"case_study": [], "all": list(available.values())}.get(
         args.name, [available.get(args.name)]
     )
@@ -187,7 +187,6 @@ def _run_experiment(args: argparse.Namespace) -> int:
             print(f"wrote {png}")
         if args.name == "case_study":
             return 0
-    available = ex.experiments(args.quick)
     names = list(available) if args.name == "all" else [args.name]
     first = args.first_seed or 0
     seeds = list(range(first, first + (args.seeds if args.seeds else (1 if args.quick else 3))))
@@ -456,6 +455,12 @@ def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
     print("\n".join(lines))
     print(f"wrote {png}, {summary} and regime_map_*.csv in {out}")
     return 0
+
+
+def _configured_bandwidth_mhz(args: argparse.Namespace) -> float:
+    """The bandwidth of the task's configuration under ``--config`` [MHz]: where `experiment
+    ap` runs."""
+    return _task(args).config(args.config).channel.bandwidth_hz / 1e6
 
 
 def _task(args: argparse.Namespace) -> Task:
