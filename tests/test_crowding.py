@@ -221,3 +221,23 @@ def test_the_task_file_of_a_choice_is_a_task_with_the_points_configuration(point
     assert task.protocol.seed_list == list(range(10))
     assert task.protocol.episodes == (60 if point.num_links <= 8 else 20)
     assert "+2.10 +- 0.40 AP@0.5" in task.notes and "meets the target" in task.notes
+
+
+def test_the_shipped_task_crowded_is_the_rules_choice_on_the_shipped_sweep():
+    """racooper_sumo/tasks/crowded.toml holds the point that `crowding.choose` takes from the
+    sweep's rows in docs/figures/crowding.csv, with that point's configuration and protocol:
+    editing either without the other fails here."""
+    from pathlib import Path
+
+    from racooper_sumo.config import SimConfig, with_overrides
+    from racooper_sumo.tasks import load_task
+
+    rows = pd.read_csv(Path(__file__).parents[1] / "docs" / "figures" / "crowding.csv")
+    assert set(rows["x"]) == {p.name for p in crowding.points()}
+    assert set(rows["seed"]) == set(SEEDS)
+    choice = crowding.choose(crowding.leads(rows))
+    task = load_task("crowded")
+    assert task.config() == with_overrides(SimConfig(), choice.point.overrides())
+    assert task.protocol.episodes == crowding.task_episodes(choice.point)
+    assert f"{100 * choice.lead_ap50:+.2f} +- {100 * choice.lead_ap50_ci95:.2f}" in task.notes
+    assert set(crowding.METHODS) - {"oracle_lookahead"} <= set(task.reference_methods)

@@ -148,7 +148,9 @@ def test_the_built_wheel_runs_from_an_empty_folder(tmp_path):
     listed = _run([venv / "bin" / "racooper-sumo", "task", "list"], empty, env)
     assert "paper" in listed.stdout and "city" in listed.stdout, listed.stdout
     made = _run([python, "-c", CHECK_INSTALLED, purelib, ROOT], empty, env)
-    assert made.stdout.count("made ") == 4, made.stdout
+    from racooper_sumo.tasks import task_names
+
+    assert made.stdout.count("made ") == 1 + len(task_names()), made.stdout  # + RACooper-v0
 
 
 def test_the_wheel_lists_every_package_and_ships_every_scenario_file():

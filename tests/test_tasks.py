@@ -208,6 +208,28 @@ def test_every_command_sharing_the_sim_options_and_experiment_take_task():
     assert experiment._task(args).base_overrides(None) == PAPER_OVERRIDES
 
 
+def test_experiment_ap_runs_at_the_tasks_bandwidth_not_3_mhz(tmp_path):
+    """`experiment ap --task crowded` measures the task's world: its 1 MHz reaches the point
+    (the point's overrides win over the task's), and --config still overrides the task."""
+    from racooper_sumo import experiments as ex
+    from racooper_sumo.cli import experiment
+
+    def ap_point(*argv):
+        args = _parsed("experiment", "ap", *argv)
+        bandwidth = experiment._configured_bandwidth_mhz(args)
+        (point,) = ex.experiments(False, bandwidth)["ap"].points
+        return point.x, point.overrides["channel"]["bandwidth_hz"]
+
+    assert ap_point() == (3.0, 3_000_000)
+    assert ap_point("--task", "paper") == (3.0, 3_000_000)
+    crowded = load_task("crowded").config().channel.bandwidth_hz
+    assert crowded != 3_000_000
+    assert ap_point("--task", "crowded") == (crowded / 1e6, crowded)
+    config = tmp_path / "b.toml"
+    config.write_text("[channel]\nbandwidth_hz = 2_500_000\n")
+    assert ap_point("--task", "crowded", "--config", str(config)) == (2.5, 2_500_000)
+
+
 def test_experiment_regime_map_refuses_a_task(capsys):
     assert main(["experiment", "regime-map", "--task", "paper", "--out", "unused"]) == 2
     err = capsys.readouterr().err
