@@ -438,12 +438,15 @@ def run_leaderboard(
     policies: Mapping[str, str] | None = None,
     reference: pd.DataFrame | None = None,
     on_point: Callable[[str], None] = print,
+    learned: Iterable[str] = (),
 ) -> Leaderboard:
     """Run ``methods`` (`rl.plugins.parse_methods`: built-ins and plug-ins, by name) under
     the configuration ``overrides`` on ``net`` for
     ``seeds`` x ``episodes`` periods (resuming ``<out>/leaderboard_seeds.csv``), merge the
     rows with the matching ``reference`` rows (default: the task's shipped ones) and rank every
-    method. Writes nothing else."""
+    method. ``learned`` names the policies ranked as learned beside ``policies`` (those run): a
+    task's own policies keep that kind in a run that takes their rows from the reference.
+    Writes nothing else."""
     from racooper_sumo import experiments as ex
     from racooper_sumo.config import with_overrides
 
@@ -475,7 +478,7 @@ def run_leaderboard(
             f"{digest}, seeds {seeds_text(seeds)}, {episodes} periods); only the run's methods "
             "are ranked"
         )
-    table = leaderboard_table(merged.rows, kinds_with(dict(policies or {})))
+    table = leaderboard_table(merged.rows, kinds_with([*(policies or {}), *learned]))
     return Leaderboard(table, merged.rows, notes, run, digest, code)
 
 

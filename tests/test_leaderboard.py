@@ -327,3 +327,34 @@ def test_a_policy_name_taken_by_a_built_in_is_refused_in_one_line(tmp_path):
         "choose another method name"
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_a_tasks_own_policy_stays_learned_when_its_rows_come_from_the_reference(
+    tmp_path, monkeypatch
+):
+    """A run of one method ranks the task's shipped policies (here `any_m`, task default's) as
+    learned from their reference rows, as `--docs` does. The sweep is replaced by the shipped
+    2 x 2 rows of `random`, so nothing is simulated."""
+    from racooper_sumo import experiments as ex
+    from racooper_sumo.cli import main
+    from racooper_sumo.tasks import load_task
+
+    assert "any_m" in load_task("default").policy_paths
+    shipped = lb.load_reference("default")
+    two = shipped[(shipped["periods"] == 2) & shipped["seed"].isin([0, 1])]
+    reference = pd.concat([two, two[two["method"] == "racooper"].assign(method="any_m")])
+    monkeypatch.setattr(lb, "load_reference", lambda task, path=None: reference)
+
+    def sweep(experiment, out, seeds, episodes, specs, net, **kwargs):
+        path = Path(out) / "leaderboard_seeds.csv"
+        two[two["method"] == "random"].assign(x="default").to_csv(path, index=False)
+        return path
+
+    monkeypatch.setattr(ex, "run_sweep", sweep)
+    out = tmp_path / "out"
+    argv = ["leaderboard", "--task", "default", "--methods", "random", "--seeds", "2",
+            "--episodes", "2", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    table = pd.read_csv(out / "leaderboard.csv").set_index("method")
+    assert (table.loc["any_m", "kind"], table.loc["any_m", "source"]) == ("learned", "reference")
+    assert (table.loc["random", "kind"], table.loc["random", "source"]) == ("heuristic", "run")

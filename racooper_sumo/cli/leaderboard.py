@@ -86,6 +86,7 @@ def _cmd_leaderboard(args: argparse.Namespace) -> int:
         board = lb.run_leaderboard(
             task.name, overrides, task.net, specs, seeds, episodes, out,
             workers=args.workers, policies=policies, on_point=lambda line: print(line, flush=True),
+            learned=[*shipped, *own],
         )  # fmt: skip
         if args.write_reference:
             path = lb.reference_path(task.name)
