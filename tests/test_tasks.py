@@ -208,16 +208,25 @@ def test_every_command_sharing_the_sim_options_and_experiment_take_task():
     assert experiment._task(args).base_overrides(None) == PAPER_OVERRIDES
 
 
-def test_experiment_ap_runs_at_the_tasks_bandwidth_not_3_mhz(tmp_path):
+def test_experiment_ap_runs_at_the_tasks_bandwidth_not_3_mhz(tmp_path, monkeypatch):
     """`experiment ap --task crowded` measures the task's world: its 1 MHz reaches the point
-    (the point's overrides win over the task's), and --config still overrides the task."""
+    (the point's overrides win over the task's), and --config still overrides the task. The
+    command runs up to its sweep, which records the point it is given instead of running."""
     from racooper_sumo import experiments as ex
-    from racooper_sumo.cli import experiment
+
+    given = []
+
+    def sweep(experiment, *args, **kwargs):
+        given.append(experiment)
+        raise ValueError("the sweep is not run here")
+
+    monkeypatch.setattr(ex, "run_sweep", sweep)
 
     def ap_point(*argv):
-        args = _parsed("experiment", "ap", *argv)
-        bandwidth = experiment._configured_bandwidth_mhz(args)
-        (point,) = ex.experiments(False, bandwidth)["ap"].points
+        given.clear()
+        out = tmp_path / f"out{len(list(tmp_path.iterdir()))}"
+        assert main(["experiment", "ap", "--methods", "random", "--out", str(out), *argv]) == 2
+        ((point,),) = [experiment.points for experiment in given]
         return point.x, point.overrides["channel"]["bandwidth_hz"]
 
     assert ap_point() == (3.0, 3_000_000)

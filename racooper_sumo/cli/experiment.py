@@ -155,7 +155,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     policies = named_policies(args.policy or [])
     # Plug-ins resolved and tried once here (a bad one refused before any point runs); the
     # sweep sends their specs, text, to the processes that run the points.
-    specs = parse_methods(args.methods, _task(args).config(args.config), reserved=policies)
+    config = _task(args).config(args.config)
+    specs = parse_methods(args.methods, config, reserved=policies)
     added = [name for name in policies if name not in [s.name for s in specs]]
     names, methods = [s.name for s in specs] + added, [s.spec for s in specs] + added
     reference = args.reference or "racooper"
@@ -171,13 +172,13 @@ def _run_experiment(args: argparse.Namespace) -> int:
             f"--weights {args.weights}: the sweeps run the shipped detector; drop --weights "
             "(experiment regime takes it)"
         )
-    available = ex.experiments(args.quick, _configured_bandwidth_mhz(args))
+    # `ap` runs at the configured bandwidth (the task's under --config; 3 MHz in default).
+    available = ex.experiments(args.quick, config.channel.bandwidth_hz / 1e6)
     chosen = {"case_study": [], "all": list(available.values())}.get(
         args.name, [available.get(args.name)]
     )
     _check_points(args, base, methods, [_chosen_points(e, args.x) for e in chosen])
     if args.name in ("case_study", "all"):
-        config = _task(args).config(args.config)
         if args.rsu_junction:
             config = with_overrides(config, {"traffic": {"rsu_junction": args.rsu_junction}})
         if args.quick:
@@ -455,12 +456,6 @@ def _experiment_regime_map(args: argparse.Namespace, out: Path) -> int:
     print("\n".join(lines))
     print(f"wrote {png}, {summary} and regime_map_*.csv in {out}")
     return 0
-
-
-def _configured_bandwidth_mhz(args: argparse.Namespace) -> float:
-    """The bandwidth of the task's configuration under ``--config`` [MHz]: where `experiment
-    ap` runs."""
-    return _task(args).config(args.config).channel.bandwidth_hz / 1e6
 
 
 def _task(args: argparse.Namespace) -> Task:
